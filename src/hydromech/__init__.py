@@ -1,0 +1,15 @@
+"""hydromech: virtual servo-hydraulic test rigs, compiled to FMI 2.0 FMUs.
+
+    from hydromech import System
+    from hydromech.components import translational as tr
+    sys = System("msd"); ...
+    fmu = sys.export_fmu("msd.fmu")
+    res = hydromech.simulate(fmu, stop_time=2.0, output=["m.s"])
+"""
+from .core import (BuildError, Component, HydromechError, ModelError, Param, SimulationError,
+                   System, der, time)
+from .simulation import simulate
+
+__all__ = ["System", "Component", "Param", "der", "time", "simulate", "HydromechError",
+           "ModelError", "BuildError", "SimulationError"]
+__version__ = "0.1.0"

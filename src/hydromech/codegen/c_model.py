@@ -1,0 +1,446 @@
+"""CompiledModel -> model.c (the contract of fmu_export/runtime/hm_model.h) and ModelInfo.
+
+The generated file holds plain functions over the value array r[]: hm_eval (the blocks in
+order, explicit ones as common-subexpression-eliminated assignments, implicit ones as Newton
+loops), hm_event_indicators, and hm_jacobian (forward-mode differentiation along the same block
+sequence, so its cost grows with the model's size, never with the depth of substitution).
+No simplify() is called: the expressions are printed as the compiler left them.
+"""
+from __future__ import annotations
+
+import hashlib
+import math
+import uuid
+from dataclasses import dataclass, field
+
+import sympy as sp
+
+from ..compiler.events import is_mode, mode_index
+from ..compiler.model import CompiledModel
+from ..core.variables import ParamInfo, VarInfo, der, time
+from ..fmu_export.model_info import ModelInfo, ScalarVariable
+from .printer import ModelPrinter
+from .tables import table_c, tables_used
+
+RTOL = sp.Symbol("solver.rtol", real=True)
+DEFAULT_RTOL = 1e-6
+NEWTON_MAX_ITER = 50
+
+
+def _c_string(s: str) -> str:
+    return '"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def _c_double(x: float) -> str:
+    if math.isnan(x):
+        return "NAN"
+    if math.isinf(x):
+        return "INFINITY" if x > 0 else "-INFINITY"
+    return repr(float(x))
+
+
+@dataclass
+class Layout:
+    """Where every real lives in r[]."""
+    order: list[sp.Symbol] = field(default_factory=list)
+    kind: dict[sp.Symbol, str] = field(default_factory=dict)
+    vr: dict[sp.Symbol, int] = field(default_factory=dict)
+
+    def add(self, sym, kind):
+        if sym in self.vr:
+            return
+        self.vr[sym] = len(self.order)
+        self.order.append(sym)
+        self.kind[sym] = kind
+
+
+def layout(model: CompiledModel) -> Layout:
+    lay = Layout()
+    for p in model.params:
+        lay.add(p, "parameter")
+    lay.add(RTOL, "parameter")
+    for x in model.states:
+        lay.add(x, "state")
+    for x in model.states:
+        lay.add(der(x), "derivative")
+    for u in model.inputs:
+        lay.add(u, "input")
+    for y in model.outputs:
+        lay.add(y, "output")
+    for b in model.blocks:
+        for v in b.unknowns:
+            lay.add(v, "local")
+    for a in model.aliases:
+        lay.add(a, "local")
+    return lay
+
+
+class _Emitter:
+    """Accumulates C lines, with a printer whose name map grows with the temporaries."""
+
+    def __init__(self, names):
+        self.names = dict(names)
+        self.printer = ModelPrinter(self.names)
+        self.lines: list[str] = []
+        self._n = 0
+
+    def tmp(self, prefix="t"):
+        self._n += 1
+        s = sp.Symbol(f"_{prefix}{self._n}", real=True)
+        self.names[s] = s.name
+        return s
+
+    def c(self, expr) -> str:
+        return self.printer.doprint_expr(expr)
+
+    def assign(self, pairs, declare=False, indent="    "):
+        """Emit ``target = expr`` for (target C string, expr) pairs, with one joint CSE."""
+        if not pairs:
+            return
+        exprs = [sp.sympify(e) for _, e in pairs]
+        repl, reduced = sp.cse(exprs, symbols=iter(self.tmp() for _ in iter(int, 1)),
+                               optimizations=None, order="none")
+        for s, e in repl:
+            self.lines.append(f"{indent}const double {s.name} = {self.c(e)};")
+        for (tgt, _), e in zip(pairs, reduced):
+            self.lines.append(f"{indent}{'const double ' if declare else ''}{tgt} = {self.c(e)};")
+
+
+def _levels(model, known):
+    """Block index -> level such that a block depends only on blocks of lower level."""
+    level = {s: 0 for s in known}
+    out = []
+    for b in model.blocks:
+        own = set(b.unknowns)
+        deps = set().union(*(r.free_symbols for r in b.residuals)) - own
+        lvl = 1 + max((level.get(s, 0) for s in deps), default=0)
+        for v in b.unknowns:
+            level[v] = lvl
+        out.append(lvl)
+    return out
+
+
+def _newton_block(em: _Emitter, b, lay, model, k):
+    n = len(b.unknowns)
+    vrs = [lay.vr[v] for v in b.unknowns]
+    noms = [model.var_info[v].nominal if v in model.var_info else 1.0 for v in b.unknowns]
+    what = ", ".join(str(v) for v in b.unknowns)
+    origins = ", ".join(sorted(set(b.origins)))
+    L = em.lines
+    L.append(f"    {{ /* block {k}: {'linear' if b.linear else 'nonlinear'} in {what[:200]} */")
+    L.append(f"        double *J = ctx->work, *F = ctx->work + {n * n}; int *piv = ctx->iwork;")
+    L.append("        int it, done = 0;")
+    L.append(f"        for (it = 0; it < {1 if b.linear else NEWTON_MAX_ITER}; ++it) {{")
+    pairs = [(f"F[{i}]", r) for i, r in enumerate(b.residuals)]
+    for i, r in enumerate(b.residuals):
+        for j, v in enumerate(b.unknowns):
+            pairs.append((f"J[{i * n + j}]", sp.diff(r, v)))
+    em.assign(pairs, indent="            ")
+    L.append(f"            if (hm_lu_factor({n}, J, piv)) {{")
+    L.append(f'                snprintf(ctx->msg, sizeof ctx->msg, "t = %g: singular Jacobian solving '
+             f'{_esc(what[:120])} from equations of {_esc(origins[:150])}", t);')
+    L.append("                return HM_FAIL;")
+    L.append("            }")
+    L.append(f"            hm_lu_solve({n}, J, piv, F);")
+    L.append("            done = 1;")
+    for i, (vr, nom) in enumerate(zip(vrs, noms)):
+        L.append(f"            r[{vr}] -= F[{i}];")
+        L.append(f"            if (!(fabs(F[{i}]) <= 1e-10 * (fabs(r[{vr}]) + {_c_double(nom)}))) done = 0;")
+    if b.linear:
+        L.append("            done = 1;")
+    L.append("            if (done) break;")
+    L.append("        }")
+    L.append("        if (!done) {")
+    L.append(f'            snprintf(ctx->msg, sizeof ctx->msg, "t = %g: Newton iteration for '
+             f'{_esc(what[:120])} did not converge (equations of {_esc(origins[:150])})", t);')
+    L.append("            return HM_FAIL;")
+    L.append("        }")
+    for vr, v in zip(vrs, b.unknowns):
+        L.append(f"        if (!isfinite(r[{vr}])) {{ snprintf(ctx->msg, sizeof ctx->msg, "
+                 f'"t = %g: {_esc(str(v))} is not finite", t); return HM_FAIL; }}')
+    L.append("    }")
+
+
+def _esc(s):
+    return s.replace("\\", "\\\\").replace('"', "'").replace("%", "%%")
+
+
+def generate(model: CompiledModel) -> ModelInfo:
+    """Generate model.c and the FMU variable table for ``model``."""
+    lay = layout(model)
+    names = {s: f"r[{lay.vr[s]}]" for s in lay.order}
+    names[time] = "t"
+    for k in range(len(model.indicators)):
+        names[sp.Symbol(f"__mode_{k}", real=True)] = f"((double)modes[{k}])"
+    known = set(model.params) | set(model.states) | set(model.inputs) | {RTOL}
+    levels = _levels(model, known)
+
+    # ---- hm_eval -------------------------------------------------------------------------
+    em = _Emitter(names)
+    max_work = 1
+    for lvl in sorted(set(levels)):
+        idx = [i for i, l in enumerate(levels) if l == lvl]
+        em.assign([(names[model.blocks[i].unknowns[0]], model.blocks[i].solution)
+                   for i in idx if model.blocks[i].explicit])
+        for i in idx:
+            b = model.blocks[i]
+            if not b.explicit:
+                _newton_block(em, b, lay, model, i)
+                max_work = max(max_work, len(b.unknowns) ** 2 + 2 * len(b.unknowns))
+    em.assign([(names[a], e) for a, e in model.aliases.items()])
+    eval_body = em.lines
+
+    # ---- hm_event_indicators ------------------------------------------------------------
+    em_z = _Emitter(names)
+    em_z.assign([(f"z[{k}]", z) for k, z in enumerate(model.indicators)])
+
+    # ---- hm_jacobian: forward mode along the blocks ---------------------------------------
+    jac_body, deps, work_j = _jacobian(model, lay, names, levels)
+    max_work = max(max_work, work_j)
+
+    info = _model_info(model, lay, deps)
+    src = _render(model, lay, info, eval_body, em_z.lines, jac_body, max_work)
+    info.model_c = src
+    digest = hashlib.sha1(src.encode()).hexdigest()
+    info.guid = "{" + str(uuid.UUID(digest[:32])) + "}"
+    info.model_c = src.replace("@GUID@", info.guid)
+    return info
+
+
+def _jacobian(model, lay, names, levels):
+    nx, nu = len(model.states), len(model.inputs)
+    col = {x: i for i, x in enumerate(model.states)}
+    col.update({u: nx + j for j, u in enumerate(model.inputs)})
+    tcol = nx + nu
+    D: dict = {s: {c: sp.Integer(1)} for s, c in col.items()}
+    em = _Emitter(names)
+    max_work = 1
+
+    def chain(expr, own=()):
+        """{column: d expr / d known} through the dependencies already in D."""
+        out = {}
+        for s in expr.free_symbols:
+            if s in own:
+                continue
+            if s is time:
+                p = sp.diff(expr, time)
+                if p != 0:
+                    out[tcol] = out.get(tcol, 0) + p
+                continue
+            ds = D.get(s)
+            if not ds:
+                continue
+            p = sp.diff(expr, s)
+            if p == 0:
+                continue
+            for c, dv in ds.items():
+                out[c] = out.get(c, 0) + p * dv
+        return out
+
+    def bind(v, entries, pairs):
+        dv = {}
+        for c, e in entries.items():
+            if e == 0:
+                continue
+            if e.is_number or (isinstance(e, sp.Symbol)):
+                dv[c] = e
+            else:
+                s = em.tmp("d")
+                dv[c] = s
+                pairs.append((s.name, e))
+        D[v] = dv
+
+    for lvl in sorted(set(levels)):
+        idx = [i for i, l in enumerate(levels) if l == lvl]
+        pairs = []
+        for i in idx:
+            b = model.blocks[i]
+            if b.explicit:
+                bind(b.unknowns[0], chain(b.solution), pairs)
+        em.assign(pairs, declare=True)
+        for i in idx:
+            b = model.blocks[i]
+            if b.explicit:
+                continue
+            n = len(b.unknowns)
+            own = set(b.unknowns)
+            rows = [chain(r, own) for r in b.residuals]
+            cols = sorted(set().union(*rows)) if rows else []
+            if not cols:
+                for v in b.unknowns:
+                    D[v] = {}
+                continue
+            m = len(cols)
+            max_work = max(max_work, n * n + n * m + n)
+            outs = {v: {c: em.tmp("d") for c in cols} for v in b.unknowns}
+            em.lines.append("    double " + ", ".join(s.name for v in b.unknowns
+                                                      for s in outs[v].values()) + ";")
+            em.lines.append(f"    {{ /* implicit function theorem for block {i} */")
+            em.lines.append(f"        double *A = ctx->work, *B = ctx->work + {n * n}; "
+                            "int *piv = ctx->iwork;")
+            p2 = [(f"A[{a * n + j}]", sp.diff(r, v)) for a, r in enumerate(b.residuals)
+                  for j, v in enumerate(b.unknowns)]
+            p2 += [(f"B[{ci * n + a}]", -rows[a].get(c, 0)) for ci, c in enumerate(cols)
+                   for a in range(n)]
+            em.assign(p2, indent="        ")
+            em.lines.append(f'        if (hm_lu_factor({n}, A, piv)) {{ snprintf(ctx->msg, '
+                            f'sizeof ctx->msg, "t = %g: singular block Jacobian in hm_jacobian '
+                            f'(block {i})", t); return HM_FAIL; }}')
+            em.lines.append(f"        for (int c = 0; c < {m}; ++c) hm_lu_solve({n}, A, piv, B + c * {n});")
+            for j, v in enumerate(b.unknowns):
+                for ci, c in enumerate(cols):
+                    em.lines.append(f"        {outs[v][c].name} = B[{ci * n + j}];")
+            em.lines.append("    }")
+            for v in b.unknowns:
+                D[v] = dict(outs[v])
+    pairs = []
+    outset = set(model.outputs)
+    for a, e in model.aliases.items():
+        if a in outset:       # other aliases are never rows of the Jacobian
+            bind(a, chain(e), pairs)
+    em.assign(pairs, declare=True)
+
+    ncols = nx + nu + 1
+    rows = [der(x) for x in model.states] + list(model.outputs)
+    final = []
+    deps = {}
+    for ri, v in enumerate(rows):
+        for c, e in D.get(v, {}).items():
+            final.append((f"J[{ri * ncols + c}]", e))
+        deps[lay.vr[v]] = sorted(lay.vr[_known(model, c)] for c in D.get(v, {}) if c != tcol)
+    em.lines.append(f"    memset(J, 0, sizeof(double) * {len(rows) * ncols});")
+    em.assign(final)
+    return em.lines, deps, max_work
+
+
+def _known(model, c):
+    nx = len(model.states)
+    return model.states[c] if c < nx else model.inputs[c - nx]
+
+
+def _model_info(model, lay, deps) -> ModelInfo:
+    svars = []
+    state_vr = {x: lay.vr[x] for x in model.states}
+    for sym in lay.order:
+        kind = lay.kind[sym]
+        if sym in model.params:
+            p: ParamInfo = model.params[sym]
+            svars.append(ScalarVariable(sym.name, lay.vr[sym], "parameter", "fixed", "exact",
+                                        p.value, p.unit, p.description, p.min, p.max))
+            continue
+        if sym is RTOL:
+            svars.append(ScalarVariable(sym.name, lay.vr[sym], "parameter", "fixed", "exact",
+                                        DEFAULT_RTOL, "", "relative tolerance of the embedded "
+                                        "Co-Simulation solver", 1e-14, 1e-1))
+            continue
+        info: VarInfo = model.var_info.get(sym) or VarInfo(sym)
+        if kind == "state":
+            sv = ScalarVariable(sym.name, lay.vr[sym], "local", "continuous", "exact",
+                                info.start, info.unit, info.description, nominal=info.nominal)
+        elif kind == "derivative":
+            base = sym.name[4:-1]
+            sv = ScalarVariable(sym.name, lay.vr[sym], "local", "continuous", "calculated",
+                                None, info.unit, info.description or f"derivative of {base}",
+                                derivative=state_vr[model.states[[str(s) for s in model.states].index(base)]])
+        elif kind == "input":
+            sv = ScalarVariable(sym.name, lay.vr[sym], "input", "continuous", None,
+                                info.start, info.unit, info.description, nominal=info.nominal)
+        elif kind == "output":
+            sv = ScalarVariable(sym.name, lay.vr[sym], "output", "continuous", "calculated",
+                                None, info.unit, info.description)
+        else:
+            sv = ScalarVariable(sym.name, lay.vr[sym], "local", "continuous", "calculated",
+                                None, info.unit, info.description)
+        svars.append(sv)
+    return ModelInfo(model_name=model.name, guid="", description=model.description,
+                     variables=svars, states=[lay.vr[x] for x in model.states],
+                     derivatives=[lay.vr[der(x)] for x in model.states],
+                     inputs=[lay.vr[u] for u in model.inputs],
+                     outputs=[lay.vr[y] for y in model.outputs],
+                     n_event_indicators=len(model.indicators), model_c="",
+                     dependencies=deps)
+
+
+def _render(model, lay, info, eval_body, z_body, jac_body, max_work) -> str:
+    nr = len(lay.order)
+    params = [s for s in lay.order if lay.kind[s] == "parameter"]
+    start = []
+    for s in lay.order:
+        if s in model.params:
+            start.append(model.params[s].value)
+        elif s is RTOL:
+            start.append(DEFAULT_RTOL)
+        elif lay.kind[s] == "derivative":
+            start.append(0.0)
+        else:
+            vi = model.var_info.get(s)
+            start.append(vi.start if vi else 0.0)
+
+    def arr(ctype, name, vals, fmt=str):
+        body = ", ".join(fmt(v) for v in vals) if vals else "0"
+        return f"const {ctype} {name}[] = {{{body}}};"
+
+    pmin, pmax = [], []
+    for s in params:
+        p = model.params.get(s)
+        if p is None:    # solver.rtol
+            pmin.append(1e-14), pmax.append(1e-1)
+            continue
+        lo = -math.inf if p.min is None else (p.min if p.min_inclusive else math.nextafter(p.min, math.inf))
+        hi = math.inf if p.max is None else (p.max if p.max_inclusive else math.nextafter(p.max, -math.inf))
+        pmin.append(lo), pmax.append(hi)
+    nominal = [model.var_info[x].nominal if x in model.var_info else 1.0 for x in model.states]
+    out = [
+        f"/* model.c for '{model.name}', generated by hydromech: do not edit. */",
+        "#include <math.h>", "#include <stdio.h>", "#include <string.h>",
+        '#include "hm_model.h"',
+        "#ifndef M_PI", "#define M_PI 3.14159265358979323846", "#endif", "",
+        *[table_c(k) for k in tables_used(
+            [r for b in model.blocks for r in b.residuals]
+            + list(model.aliases.values()) + list(model.indicators))],
+        "",
+        f"const char hm_model_name[] = {_c_string(model.name)};",
+        'const char hm_guid[] = "@GUID@";',
+        f"const int hm_n_reals = {nr};",
+        f"const int hm_n_states = {len(model.states)};",
+        f"const int hm_n_inputs = {len(model.inputs)};",
+        f"const int hm_n_outputs = {len(model.outputs)};",
+        f"const int hm_n_params = {len(params)};",
+        f"const int hm_n_events = {len(model.indicators)};",
+        f"const int hm_n_work = {max_work};",
+        f"const int hm_vr_rtol = {lay.vr[RTOL]};",
+        arr("double", "hm_start", start, _c_double),
+        "const char *const hm_names[] = {" + ", ".join(_c_string(s.name) for s in lay.order) + "};",
+        arr("int", "hm_states", info.states),
+        arr("int", "hm_ders", info.derivatives),
+        arr("double", "hm_nominal", nominal, _c_double),
+        arr("int", "hm_inputs", info.inputs),
+        arr("int", "hm_outputs", info.outputs),
+        arr("int", "hm_params", [lay.vr[s] for s in params]),
+        arr("double", "hm_param_min", pmin, _c_double),
+        arr("double", "hm_param_max", pmax, _c_double),
+        "",
+        "int hm_eval(hm_ctx *ctx, double t, double *r, const int *modes)",
+        "{",
+        "    (void)ctx; (void)t; (void)r; (void)modes;",
+        *eval_body,
+        "    for (int i = 0; i < hm_n_states; ++i)",
+        "        if (!isfinite(r[hm_ders[i]])) {",
+        '            snprintf(ctx->msg, sizeof ctx->msg, "t = %g: %s is not finite", t, hm_names[hm_ders[i]]);',
+        "            return HM_FAIL;",
+        "        }",
+        "    return HM_OK;",
+        "}", "",
+        "void hm_event_indicators(hm_ctx *ctx, double t, const double *r, double *z)",
+        "{",
+        "    (void)ctx; (void)t; (void)r; (void)z;",
+        *z_body,
+        "}", "",
+        "int hm_jacobian(hm_ctx *ctx, double t, const double *r, const int *modes, double *J)",
+        "{",
+        "    (void)ctx; (void)t; (void)r; (void)modes;",
+        *jac_body,
+        "    return HM_OK;",
+        "}", "",
+    ]
+    return "\n".join(out)

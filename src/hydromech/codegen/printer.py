@@ -1,0 +1,44 @@
+"""sympy -> C99 expression printing with the model's storage names (r[vr], modes[k], t)."""
+from __future__ import annotations
+
+import sympy as sp
+from sympy.printing.c import C99CodePrinter
+
+from ..core.errors import BuildError
+
+
+class ModelPrinter(C99CodePrinter):
+    """Prints symbols through a name map; any symbol without storage is a compiler bug."""
+
+    def __init__(self, names: dict):
+        super().__init__()
+        self.names = names
+
+    def _print_Symbol(self, expr):
+        try:
+            return self.names[expr]
+        except KeyError:
+            raise BuildError(f"code generation: symbol '{expr}' has no storage "
+                             "(not a variable, parameter, mode or temporary)") from None
+
+    def _print_Pow(self, expr):
+        # small integer powers as products: exact and fast without relying on -ffast-math
+        b, e = expr.as_base_exp()
+        if e.is_Integer and 2 <= e <= 4:
+            base = self.parenthesize(b, 100)
+            return "(" + "*".join([base] * int(e)) + ")"
+        if e == -1:
+            return f"(1.0/{self.parenthesize(b, 100)})"
+        if e.is_Integer and -4 <= e <= -2:
+            base = self.parenthesize(b, 100)
+            return "(1.0/(" + "*".join([base] * int(-e)) + "))"
+        return super()._print_Pow(expr)
+
+    def _print_Table(self, expr):
+        return f"hm_table_{int(expr.args[0])}({self._print(expr.args[1])})"
+
+    def _print_TableSlope(self, expr):
+        return f"hm_table_slope_{int(expr.args[0])}({self._print(expr.args[1])})"
+
+    def doprint_expr(self, expr) -> str:
+        return self.doprint(sp.sympify(expr))

@@ -1,0 +1,51 @@
+"""C for the interpolation tables used by a model (see hydromech.core.functions.table)."""
+from __future__ import annotations
+
+import sympy as sp
+
+from ..core.functions import Table, TableSlope, table_data
+
+
+def tables_used(exprs) -> list[int]:
+    """Ids of the tables referenced in ``exprs``."""
+    ids = set()
+    for e in exprs:
+        for f in e.atoms(Table, TableSlope):
+            ids.add(int(f.args[0]))
+    return sorted(ids)
+
+
+def _arr(name, vals):
+    return f"static const double {name}[] = {{{', '.join(repr(float(v)) for v in vals)}}};"
+
+
+def table_c(k: int) -> str:
+    """Static data and lookup/slope functions of table k (the law of evaluate_table)."""
+    xs, ys, kind = table_data(k)
+    n = len(xs)
+    lines = [_arr(f"hm_tx_{k}", xs), _arr(f"hm_ty_{k}", ys),
+             f"static int hm_tseg_{k}(double x) {{ /* segment i with x[i] <= x < x[i+1], clamped */",
+             f"    int lo = 0, hi = {n - 1};",
+             f"    if ({n} < 2 || x <= hm_tx_{k}[0]) return 0;",
+             f"    if (x >= hm_tx_{k}[{n - 1}]) return {max(n - 2, 0)};",
+             "    while (hi - lo > 1) { int mid = (lo + hi) / 2; "
+             f"if (hm_tx_{k}[mid] <= x) lo = mid; else hi = mid; }}",
+             "    return lo;", "}"]
+    if n == 1:
+        lines += [f"static double hm_table_{k}(double x) {{ (void)x; return hm_ty_{k}[0]; }}",
+                  f"static double hm_table_slope_{k}(double x) {{ (void)x; return 0.0; }}"]
+        return "\n".join(lines)
+    seg = (f"    int i = hm_tseg_{k}(x); double x0 = hm_tx_{k}[i], x1 = hm_tx_{k}[i + 1], "
+           f"y0 = hm_ty_{k}[i], y1 = hm_ty_{k}[i + 1];\n"
+           "    double s = (x - x0) / (x1 - x0); s = s < 0 ? 0 : (s > 1 ? 1 : s);\n"
+           f"    int inside = x >= hm_tx_{k}[0] && x <= hm_tx_{k}[{n - 1}]; (void)inside;")
+    if kind == "linear":
+        val, slope = "y0 + (y1 - y0) * s", "inside ? (y1 - y0) / (x1 - x0) : 0.0"
+    elif kind == "cosine":
+        val = "0.5 * (y1 + y0) - 0.5 * (y1 - y0) * cos(M_PI * s)"
+        slope = "inside ? 0.5 * (y1 - y0) * M_PI / (x1 - x0) * sin(M_PI * s) : 0.0"
+    else:
+        val, slope = f"x >= hm_tx_{k}[{n - 1}] ? hm_ty_{k}[{n - 1}] : y0", "0.0"
+    lines += [f"static double hm_table_{k}(double x) {{\n{seg}\n    return {val};\n}}",
+              f"static double hm_table_slope_{k}(double x) {{\n{seg}\n    (void)s; (void)y0; (void)y1; return {slope};\n}}"]
+    return "\n".join(lines)

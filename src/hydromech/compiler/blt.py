@@ -1,0 +1,98 @@
+"""Matching and BLT ordering: turn the index-1 system into a sequence of solvable blocks.
+
+Every equation is matched to the unknown it determines (bipartite matching); the strongly
+connected components of the resulting dependency graph, in topological order, are the blocks
+of the block-lower-triangular form.  A scalar block linear in its unknown is solved
+symbolically; any other block stays implicit and is solved by Newton's method in the generated
+code (one iteration when it is linear).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import networkx as nx
+import sympy as sp
+
+from ..core.errors import ModelError
+from .structure import unknowns_of
+
+
+@dataclass
+class Block:
+    """One step of the evaluation sequence.
+
+    explicit: ``unknowns[0] = solution``; implicit: ``0 = residuals`` solved for ``unknowns``
+    (``linear`` when the residuals are linear in them)."""
+    unknowns: list[sp.Symbol]
+    residuals: list[sp.Expr]
+    origins: list[str]
+    solution: sp.Expr | None = None
+    linear: bool = False
+
+    @property
+    def explicit(self) -> bool:
+        return self.solution is not None
+
+    def __str__(self):
+        if self.explicit:
+            return f"{self.unknowns[0]} := {self.solution}"
+        kind = "linear" if self.linear else "nonlinear"
+        return (f"solve ({kind}) for {', '.join(map(str, self.unknowns))}: "
+                + "; ".join(f"0 = {r}" for r in self.residuals))
+
+
+def sort_blocks(model) -> list[Block]:
+    """Match equations to unknowns and return the blocks in evaluation order."""
+    params, inputs = set(model.params), set(model.inputs)
+    states = set(model.states)
+    incidence = [unknowns_of(eq.expr, params, inputs) - states for eq in model.equations]
+    unknowns = set().union(*incidence) if incidence else set()
+    n = len(model.equations)
+    g = nx.Graph()
+    top = [("eq", i) for i in range(n)]
+    g.add_nodes_from(top)
+    g.add_nodes_from(("var", v) for v in unknowns)
+    for i, inc in enumerate(incidence):
+        g.add_edges_from((("eq", i), ("var", v)) for v in inc)
+    match = nx.bipartite.hopcroft_karp_matching(g, top_nodes=top)
+    unmatched = [i for i in range(n) if ("eq", i) not in match]
+    free_vars = [v for v in unknowns if ("var", v) not in match]
+    if unmatched or free_vars or len(unknowns) != n:
+        eqs = "; ".join(f"{model.equations[i].expr} = 0 [{model.equations[i].origin}]"
+                        for i in unmatched[:6])
+        raise ModelError(f"system '{model.name}' is structurally singular after index reduction"
+                         + (f": equations with nothing to determine: {eqs}" if eqs else "")
+                         + (f"; undetermined: {', '.join(sorted(map(str, free_vars)))}"
+                            if free_vars else ""))
+    var_of = {i: match[("eq", i)][1] for i in range(n)}
+    eq_of = {v: i for i, v in var_of.items()}
+    dep = nx.DiGraph()
+    dep.add_nodes_from(range(n))
+    for i, inc in enumerate(incidence):
+        for v in inc:
+            j = eq_of[v]
+            if j != i:
+                dep.add_edge(j, i)        # eq j must be solved before eq i
+    cond = nx.condensation(dep)
+    blocks = []
+    for c in nx.topological_sort(cond):
+        members = sorted(cond.nodes[c]["members"])
+        blocks.append(_make_block([var_of[i] for i in members],
+                                  [model.equations[i] for i in members]))
+    return blocks
+
+
+def _make_block(unknowns, eqs) -> Block:
+    residuals = [e.expr for e in eqs]
+    origins = [e.origin for e in eqs]
+    if len(unknowns) == 1:
+        v, r = unknowns[0], residuals[0]
+        c = sp.diff(r, v)
+        if c != 0 and v not in c.free_symbols:
+            sol = -r.xreplace({v: 0}) / c
+            return Block(unknowns, residuals, origins, solution=sol, linear=True)
+        return Block(unknowns, residuals, origins, linear=False)
+    uset = set(unknowns)
+    linear = all(not (uset & sp.diff(r, v).free_symbols) for r in residuals for v in unknowns
+                 if v in r.free_symbols)
+    return Block(unknowns, residuals, origins, linear=linear)

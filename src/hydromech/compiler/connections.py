@@ -1,0 +1,118 @@
+"""Flattening: component equations plus connection equations from a graph of connectors.
+
+Connectors are the nodes of a networkx graph, connections its edges; each connected component
+is a connection set.  Physical sets: across variables equal, through variables sum to zero (an
+unconnected connector therefore gets zero through variable).  Signal sets: exactly one driving
+output, every input equal to it.
+"""
+from __future__ import annotations
+
+import networkx as nx
+import sympy as sp
+
+from ..core.connectors import Connector, RealInput
+from ..core.errors import ModelError
+from .flat import Equation, FlatModel
+
+
+def _as_residual(eq, origin):
+    if isinstance(eq, sp.Equality):
+        return eq.lhs - eq.rhs
+    if isinstance(eq, (bool, sp.logic.boolalg.BooleanAtom)):
+        raise ModelError(f"{origin}: an equation evaluated to {eq}; write Eq(lhs, rhs)")
+    try:
+        return sp.sympify(eq)
+    except (sp.SympifyError, TypeError):
+        raise ModelError(f"{origin}: {eq!r} is not an equation") from None
+
+
+def flatten(system) -> FlatModel:
+    """Collect variables, parameters and equations of ``system`` into one FlatModel."""
+    variables, params, equations = {}, {}, []
+    for comp in system.components.values():
+        for info in comp.all_vars():
+            variables[info.symbol] = info
+        for info in comp.params.values():
+            params[info.symbol] = info
+    for port in system.inputs.values():
+        info = port.vars["v"]
+        variables[info.symbol] = info
+    known = set(variables) | set(params)
+
+    for comp in system.components.values():
+        origin = f"component '{comp.name}' ({type(comp).__name__})"
+        try:
+            eqs = comp.equations()
+        except ModelError:
+            raise
+        except Exception as exc:  # a bug in a user component: say whose
+            raise ModelError(f"{origin}: equations() failed: {exc}") from exc
+        for i, eq in enumerate(eqs):
+            res = _as_residual(eq, origin)
+            _check_symbols(res, known, f"{origin}, equation {i + 1}")
+            equations.append(Equation(res, f"{comp.name} eq {i + 1}"))
+
+    equations += connection_equations(system)
+
+    outputs = []
+    for name, (info, expr) in system.outputs.items():
+        _check_symbols(expr, known, f"system output '{name}'")
+        variables[info.symbol] = info
+        equations.append(Equation(info.symbol - expr, f"output {name}"))
+        outputs.append(info.symbol)
+    inputs = [p.v for p in system.inputs.values()]
+    return FlatModel(system.name, variables, params, equations, inputs, outputs,
+                     description=system.description)
+
+
+def _check_symbols(expr, known, where):
+    from ..core.variables import der_order, time
+    for s in expr.free_symbols:
+        base, _ = der_order(s)
+        if s is time or base in known:
+            continue
+        raise ModelError(f"{where}: unknown symbol '{s}' (not a variable or parameter of any "
+                         "component in the system)")
+
+
+def connection_graph(system) -> nx.Graph:
+    """Graph with every connector of the system as a node and every connection as an edge."""
+    g = nx.Graph()
+    for comp in system.components.values():
+        g.add_nodes_from(comp.ports.values())
+    g.add_nodes_from(system.inputs.values())
+    g.add_edges_from(system.connections)
+    return g
+
+
+def connection_equations(system) -> list[Equation]:
+    """Equations of every connection set of ``system``."""
+    eqs = []
+    for cset in nx.connected_components(connection_graph(system)):
+        members: list[Connector] = sorted(cset, key=lambda c: c.full_name)
+        label = "connection " + " + ".join(c.full_name for c in members) if len(members) > 1 \
+            else f"unconnected {members[0].full_name}"
+        if members[0].domain == "signal":
+            eqs += _signal_set(members, label)
+            continue
+        first = members[0]
+        for other in members[1:]:
+            for a, b in zip(first.across_symbols(), other.across_symbols()):
+                eqs.append(Equation(a - b, label))
+        for k in range(len(first.through)):
+            eqs.append(Equation(sp.Add(*[c.through_symbols()[k] for c in members]), label))
+    return eqs
+
+
+def _signal_set(members, label):
+    drivers = [c for c in members if c.direction == "output"]
+    if len(drivers) > 1:
+        raise ModelError(f"signal outputs {', '.join(c.full_name for c in drivers)} are "
+                         "connected together; a signal can have only one source")
+    if not drivers:
+        raise ModelError(f"signal input{'s' if len(members) > 1 else ''} "
+                         f"{', '.join(c.full_name for c in members)} "
+                         f"{'are' if len(members) > 1 else 'is'} not connected to any output")
+    src = drivers[0]
+    return [Equation(c.v - src.v, label) for c in members if c is not src
+            and isinstance(c, RealInput)]

@@ -1,0 +1,70 @@
+"""The flat model: every variable, parameter and equation of a System in one namespace.
+
+Each compiler pass takes a FlatModel and returns a new one, so the model can be printed after
+any pass (``print(flat)``) to see what the pass changed.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import sympy as sp
+
+from ..core.variables import ParamInfo, VarInfo, der, is_der, time
+
+
+@dataclass(frozen=True)
+class Equation:
+    """``expr = 0``, with where it came from (component or connection set) for messages."""
+    expr: sp.Expr
+    origin: str
+    level: int = 0                 # how many times index reduction differentiated it
+    parent: int | None = None      # index of the equation it was differentiated from
+
+    def __str__(self):
+        return f"0 = {self.expr}    [{self.origin}{'' if not self.level else f', d/dt^{self.level}'}]"
+
+
+@dataclass
+class FlatModel:
+    """A flat DAE  0 = F(der(x), x, y, u, p, t).
+
+    vars: every time-varying variable except derivatives; params: parameters with values;
+    equations: residuals; inputs/outputs: the top-level interface (symbols in ``vars``);
+    aliases: variables removed by alias elimination, as expressions of the remaining ones."""
+    name: str
+    vars: dict[sp.Symbol, VarInfo]
+    params: dict[sp.Symbol, ParamInfo]
+    equations: list[Equation]
+    inputs: list[sp.Symbol] = field(default_factory=list)
+    outputs: list[sp.Symbol] = field(default_factory=list)
+    aliases: dict[sp.Symbol, sp.Expr] = field(default_factory=dict)
+    description: str = ""
+
+    def copy(self, **changes) -> "FlatModel":
+        return replace(self, **changes)
+
+    def differentiated(self) -> set[sp.Symbol]:
+        """Variables whose time derivative appears in some equation."""
+        out = set()
+        for eq in self.equations:
+            for s in eq.expr.free_symbols:
+                if isinstance(s, sp.Symbol) and is_der(s):
+                    out.add(s)
+        return out
+
+    def __str__(self):
+        lines = [f"FlatModel {self.name}: {len(self.equations)} equations, {len(self.vars)} "
+                 f"variables, {len(self.params)} parameters, {len(self.aliases)} aliases"]
+        lines += [f"  {eq}" for eq in self.equations]
+        lines += [f"  alias {a} = {e}" for a, e in self.aliases.items()]
+        return "\n".join(lines)
+
+
+def time_derivative(expr: sp.Expr, varset) -> sp.Expr:
+    """d/dt of ``expr`` where the symbols in ``varset`` (and derivative symbols) vary in time:
+    sum over v of d expr/d v * der(v), plus the explicit time dependence."""
+    out = sp.diff(expr, time) if expr.has(time) else sp.Integer(0)
+    for s in expr.free_symbols:
+        if s in varset or (isinstance(s, sp.Symbol) and is_der(s)):
+            out += sp.diff(expr, s) * der(s)
+    return out

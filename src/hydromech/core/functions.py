@@ -1,0 +1,87 @@
+"""Functions usable in equations beyond sympy's built-ins.
+
+``table(xs, ys, x, kind)`` interpolates a tabulated function (a recorded signal played back, a
+fatigue load profile).  It is a sympy Function of ``x`` whose data live in a registry; the code
+generator emits the data as C arrays and a binary-search lookup, and differentiates it for the
+Jacobian.  Outside the table the end values are held.
+"""
+from __future__ import annotations
+
+import numpy as np
+import sympy as sp
+
+from .errors import ModelError
+
+_TABLES: list[tuple[np.ndarray, np.ndarray, str]] = []
+KINDS = ("linear", "cosine", "hold")
+
+
+def table(xs, ys, x, kind: str = "linear", name: str = "table") -> sp.Expr:
+    """Interpolated value of the table (xs, ys) at ``x``.
+
+    kind: 'linear' (straight lines), 'cosine' (points joined by half cosines, thesis eq. 2.2:
+    y = (y1 + y0)/2 - (y1 - y0)/2 cos(pi (x - x0)/(x1 - x0)), smooth at every point), or
+    'hold' (zero-order hold, the value of the last point at or before x).
+    ``xs`` must be strictly increasing and finite; ``name`` is used in error messages."""
+    xs = np.asarray(xs, dtype=float).ravel()
+    ys = np.asarray(ys, dtype=float).ravel()
+    if kind not in KINDS:
+        raise ModelError(f"{name}: interpolation kind {kind!r} is not one of {KINDS}")
+    if xs.size < 1 or xs.size != ys.size:
+        raise ModelError(f"{name}: table needs as many x as y values, at least one "
+                         f"(got {xs.size} and {ys.size})")
+    if not (np.all(np.isfinite(xs)) and np.all(np.isfinite(ys))):
+        raise ModelError(f"{name}: table contains NaN or inf values")
+    if np.any(np.diff(xs) <= 0):
+        i = int(np.argmax(np.diff(xs) <= 0))
+        raise ModelError(f"{name}: table x values must be strictly increasing "
+                         f"(x[{i}] = {xs[i]:g}, x[{i + 1}] = {xs[i + 1]:g})")
+    _TABLES.append((xs, ys, kind))
+    return Table(sp.Integer(len(_TABLES) - 1), x)
+
+
+def table_data(k: int):
+    """(xs, ys, kind) of table number k."""
+    return _TABLES[int(k)]
+
+
+def evaluate_table(k: int, x, derivative: bool = False):
+    """Numerical value (or slope) of table k at x, the same law the generated C uses."""
+    xs, ys, kind = _TABLES[int(k)]
+    x = np.asarray(x, dtype=float)
+    if xs.size == 1:
+        return np.zeros_like(x) if derivative else np.full_like(x, ys[0])
+    i = np.clip(np.searchsorted(xs, x, side="right") - 1, 0, xs.size - 2)
+    x0, x1, y0, y1 = xs[i], xs[i + 1], ys[i], ys[i + 1]
+    s = np.clip((x - x0) / (x1 - x0), 0.0, 1.0)
+    inside = (x >= xs[0]) & (x <= xs[-1])
+    if kind == "linear":
+        return np.where(inside, (y1 - y0) / (x1 - x0), 0.0) if derivative else y0 + (y1 - y0) * s
+    if kind == "cosine":
+        if derivative:
+            return np.where(inside, (y1 - y0) / 2 * np.pi / (x1 - x0) * np.sin(np.pi * s), 0.0)
+        return (y1 + y0) / 2 - (y1 - y0) / 2 * np.cos(np.pi * s)
+    if derivative:
+        return np.zeros_like(x)
+    return np.where(x >= xs[-1], ys[-1], y0)
+
+
+class Table(sp.Function):
+    """Table(k, x): interpolated value of registered table k at x (see :func:`table`)."""
+    nargs = 2
+    is_real = True
+
+    def fdiff(self, argindex=2):
+        if argindex != 2:
+            return sp.Integer(0)
+        return TableSlope(*self.args)
+
+
+class TableSlope(sp.Function):
+    """TableSlope(k, x): d Table(k, x) / dx.  Its own derivative is taken as zero (it is only
+    ever needed by a second differentiation, which index reduction never applies to tables)."""
+    nargs = 2
+    is_real = True
+
+    def fdiff(self, argindex=2):
+        return sp.Integer(0)

@@ -1,0 +1,163 @@
+"""System: a set of components and the connections between their connectors."""
+from __future__ import annotations
+
+import re
+
+import sympy as sp
+
+from .component import Component
+from .connectors import Connector, RealInput, RealOutput
+from .errors import ModelError
+from .variables import VarInfo
+
+_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+
+
+class _Interface:
+    """Owner of the top-level input connectors (so they look like any other connector)."""
+    name = ""
+
+    def __repr__(self):
+        return "<system interface>"
+
+
+class System:
+    """A model: components, connections, top-level inputs and outputs.
+
+    >>> sys = System("msd")
+    >>> m = sys.add(Mass("m", m=2.0))
+    >>> sys.connect(m.flange, k.flange_a)
+    """
+
+    def __init__(self, name: str, description: str = ""):
+        if not isinstance(name, str) or not _NAME.match(name):
+            raise ModelError(f"system name {name!r} must be an identifier (letters, digits, _)")
+        self.name = name
+        self.description = description
+        self.components: dict[str, Component] = {}
+        self.connections: list[tuple[Connector, Connector]] = []
+        self.inputs: dict[str, RealOutput] = {}    # top-level inputs drive component inputs
+        self.outputs: dict[str, tuple[VarInfo, sp.Expr]] = {}
+        self._iface = _Interface()
+
+    # ---- building -------------------------------------------------------------------------
+    def add(self, component: Component) -> Component:
+        """Add a component and return it.  Names must be unique within the system."""
+        if not isinstance(component, Component):
+            raise ModelError(f"system '{self.name}': add() takes a Component, got {component!r}")
+        if component.name in self.components or component.name in self.inputs \
+                or component.name in self.outputs:
+            raise ModelError(f"system '{self.name}': a component or variable named "
+                             f"'{component.name}' already exists")
+        self.components[component.name] = component
+        return component
+
+    def __getitem__(self, name: str) -> Component:
+        try:
+            return self.components[name]
+        except KeyError:
+            raise ModelError(f"system '{self.name}' has no component '{name}'; it has "
+                             f"{', '.join(self.components) or 'none'}") from None
+
+    def add_input(self, name: str, unit: str = "", description: str = "", start: float = 0.0,
+                  nominal: float = 1.0) -> RealOutput:
+        """Declare a top-level input (an FMU input variable) called ``name`` [unit].
+
+        Returns a signal connector that drives the component inputs connected to it."""
+        self._check_free_name(name)
+        port = RealOutput(self._iface, name, unit=unit, description=description, nominal=nominal)
+        sym = sp.Symbol(name, real=True)
+        port.v = sym
+        port.vars["v"] = VarInfo(sym, unit, description, float(start), float(nominal),
+                                 causality="input", owner="")
+        self.inputs[name] = port
+        return port
+
+    def add_output(self, name: str, expr, unit: str = "", description: str = "",
+                   nominal: float = 1.0) -> sp.Symbol:
+        """Declare a top-level output (an FMU output variable) ``name`` = ``expr`` [unit].
+
+        ``expr`` is a sympy expression of model variables, or a signal connector."""
+        self._check_free_name(name)
+        if isinstance(expr, Connector):
+            if len(expr.across) != 1 or expr.through:
+                raise ModelError(f"system '{self.name}': output {name}: connector "
+                                 f"{expr.full_name} has several variables; pass one of them")
+            self._check_owned(expr)
+            expr = expr.across_symbols()[0]
+        expr = sp.sympify(expr)
+        sym = sp.Symbol(name, real=True)
+        self.outputs[name] = (VarInfo(sym, unit, description, 0.0, float(nominal),
+                                      causality="output", owner=""), expr)
+        return sym
+
+    def connect(self, a, b, *more) -> None:
+        """Connect connectors ``a``, ``b`` (and any further ones, all to ``a``).
+
+        Connectors may be given as objects or as names ``"component.port"``."""
+        first = self._resolve(a)
+        for other in (b,) + more:
+            other = self._resolve(other)
+            if other is first:
+                raise ModelError(f"system '{self.name}': cannot connect {first.full_name} "
+                                 "to itself")
+            if first.domain != other.domain:
+                raise ModelError(f"system '{self.name}': cannot connect {first.full_name} "
+                                 f"({first.domain}) to {other.full_name} ({other.domain}): "
+                                 "incompatible domains")
+            self.connections.append((first, other))
+
+    # ---- pipeline -----------------------------------------------------------------------
+    def compile(self, **options):
+        """Run the compiler: returns the flat index-1 model (hydromech.compiler.CompiledModel)."""
+        from ..compiler import compile_system
+        return compile_system(self, **options)
+
+    def export_fmu(self, path=None, *, overwrite: bool = False, **options):
+        """Compile to C and write an FMI 2.0 FMU (Co-Simulation and Model Exchange in one file).
+
+        path: target .fmu file (default ``<name>.fmu`` in the working directory); an existing
+        file is only replaced when ``overwrite`` is True.  Returns the path written."""
+        from ..fmu_export import export_fmu
+        return export_fmu(self, path, overwrite=overwrite, **options)
+
+    # ---- internals ---------------------------------------------------------------------
+    def _check_free_name(self, name):
+        if not isinstance(name, str) or not _NAME.match(name):
+            raise ModelError(f"system '{self.name}': name {name!r} must be an identifier")
+        if name in self.inputs or name in self.outputs or name in self.components:
+            raise ModelError(f"system '{self.name}': the name '{name}' is already used")
+
+    def _check_owned(self, c: Connector):
+        owner = c.owner
+        if owner is self._iface:
+            if self.inputs.get(c.name) is not c:
+                raise ModelError(f"system '{self.name}': input {c.name} is not this system's")
+            return
+        if self.components.get(owner.name) is not owner:
+            raise ModelError(f"system '{self.name}': connector {c.full_name} belongs to "
+                             f"component '{owner.name}', which was not added to this system")
+
+    def _resolve(self, ref) -> Connector:
+        if isinstance(ref, Connector):
+            self._check_owned(ref)
+            return ref
+        if isinstance(ref, str):
+            if ref in self.inputs:
+                return self.inputs[ref]
+            comp, _, port = ref.partition(".")
+            if comp not in self.components:
+                raise ModelError(f"system '{self.name}': unknown connection target '{ref}': "
+                                 f"no component '{comp}'")
+            ports = self.components[comp].ports
+            if port not in ports:
+                raise ModelError(f"system '{self.name}': unknown connection target '{ref}': "
+                                 f"component '{comp}' has ports {', '.join(ports) or 'none'}")
+            return ports[port]
+        if isinstance(ref, sp.Symbol):
+            for c in self.components.values():
+                for p in c.ports.values():
+                    if isinstance(p, RealInput) and p.v == ref:
+                        return p
+        raise ModelError(f"system '{self.name}': unknown connection target {ref!r}; give a "
+                         "connector or its name 'component.port'")

@@ -1,0 +1,41 @@
+"""What the code generator hands to the FMU exporter: the variables of the flat model with
+their FMI attributes, and the generated model.c.  Plain data, no behaviour."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+
+@dataclass
+class ScalarVariable:
+    """One FMI real variable.  ``vr`` is its index in the runtime's value array r[]."""
+    name: str
+    vr: int
+    causality: str               # 'parameter', 'input', 'output', 'local'
+    variability: str             # 'fixed', 'tunable', 'continuous'
+    initial: str | None = None   # 'exact', 'approx', 'calculated' or None (FMI default)
+    start: float | None = None
+    unit: str | None = None      # e.g. 'Pa', 'm3/s', 'N s/m', '1/s', '' for dimensionless
+    description: str = ""
+    min: float | None = None
+    max: float | None = None
+    nominal: float | None = None
+    derivative: int | None = None  # vr of the state this variable is the derivative of
+
+
+@dataclass
+class ModelInfo:
+    """Everything the exporter writes into modelDescription.xml and the binary."""
+    model_name: str
+    guid: str
+    description: str
+    variables: list[ScalarVariable]
+    states: list[int]            # vrs, same order as hm_states[]
+    derivatives: list[int]       # vrs, same order as hm_ders[]
+    inputs: list[int]
+    outputs: list[int]
+    n_event_indicators: int
+    model_c: str                 # the generated model.c source
+    # ModelStructure dependencies: vr of an output/derivative -> vrs of states and inputs it
+    # depends on.  Missing key: depends on everything.
+    dependencies: dict[int, list[int]] = field(default_factory=dict)
+    default_experiment: dict[str, float] = field(default_factory=dict)  # startTime, stopTime, tolerance, stepSize

@@ -1,0 +1,66 @@
+/* hm_model.h - the contract between a generated model.c and the fixed hydromech runtime.
+ *
+ * A model is a flat array r[] of every real variable (parameters, states, derivatives, inputs,
+ * outputs, algebraics); the FMI value reference of a real is its index in r[].  The generated
+ * code only evaluates equations; the runtime (FMI glue, solver, events) never changes per model.
+ *
+ * Events: discontinuous functions (sign, abs, min, max, piecewise) are evaluated with *frozen
+ * modes*: modes[i] is +1 or -1, the sign of event indicator i at the last event.  Between events
+ * the right-hand side is therefore smooth; the runtime locates sign changes of the indicators,
+ * and at each event sets modes[i] = (z[i] >= 0) ? +1 : -1, re-evaluating until the modes are
+ * consistent.
+ */
+#ifndef HM_MODEL_H
+#define HM_MODEL_H
+
+#define HM_OK   0
+#define HM_FAIL 1            /* evaluation failed: reason written to ctx->msg */
+
+typedef struct {
+    char    msg[512];        /* why the last failing call failed */
+    double *work;            /* scratch, hm_n_work doubles, owned by the runtime */
+    int    *iwork;           /* scratch, hm_n_work ints, owned by the runtime */
+} hm_ctx;
+
+extern const char   hm_model_name[];
+extern const char   hm_guid[];
+extern const int    hm_n_reals;      /* length of r[] */
+extern const int    hm_n_states;
+extern const int    hm_n_inputs;
+extern const int    hm_n_outputs;
+extern const int    hm_n_params;
+extern const int    hm_n_events;     /* number of event indicators */
+extern const int    hm_n_work;       /* scratch doubles (and ints) needed by hm_eval / hm_jacobian, >= 1 */
+extern const int    hm_vr_rtol;      /* index in r[] of the parameter solver.rtol */
+
+extern const double hm_start[];      /* [hm_n_reals] start value of every real */
+extern const char  *const hm_names[];/* [hm_n_reals] full variable names, for messages */
+extern const int    hm_states[];     /* [hm_n_states]  vr of each state */
+extern const int    hm_ders[];       /* [hm_n_states]  vr of the derivative of each state */
+extern const double hm_nominal[];    /* [hm_n_states]  nominal magnitude of each state (> 0) */
+extern const int    hm_inputs[];     /* [hm_n_inputs]  vr of each input */
+extern const int    hm_outputs[];    /* [hm_n_outputs] vr of each output */
+extern const int    hm_params[];     /* [hm_n_params]  vr of each parameter */
+extern const double hm_param_min[];  /* [hm_n_params]  valid range, -INFINITY/INFINITY when open */
+extern const double hm_param_max[];
+
+/* Given parameters, states and inputs in r[], time t and the frozen modes, compute every other
+ * real (algebraics, derivatives, outputs) in place.  Returns HM_OK, or HM_FAIL with ctx->msg set
+ * (an implicit block whose Newton iteration did not converge, a non-finite result). */
+int  hm_eval(hm_ctx *ctx, double t, double *r, const int *modes);
+
+/* Event indicators z[hm_n_events] at the current r[] (call after hm_eval). */
+void hm_event_indicators(hm_ctx *ctx, double t, const double *r, double *z);
+
+/* Analytic Jacobian at the current r[] (call after hm_eval), row-major, dense:
+ * (hm_n_states + hm_n_outputs) rows = derivatives then outputs;
+ * (hm_n_states + hm_n_inputs + 1) columns = states, inputs, then time.
+ * Returns HM_OK or HM_FAIL. */
+int  hm_jacobian(hm_ctx *ctx, double t, const double *r, const int *modes, double *J);
+
+/* Dense LU with partial pivoting, provided by the runtime (generated Newton loops call them).
+ * A is n x n row-major, factored in place.  hm_lu_factor returns 0, or 1 if A is singular. */
+int  hm_lu_factor(int n, double *A, int *piv);
+void hm_lu_solve(int n, const double *A, const int *piv, double *b);
+
+#endif

@@ -1,0 +1,103 @@
+"""Structural passes: aliases, index reduction, BLT, events — checked on small known systems."""
+import sympy as sp
+from sympy import Eq
+
+from hydromech import Component, System, Param
+from hydromech.compiler import eliminate_aliases, extract_events, flatten, reduce_index, sort_blocks
+from hydromech.components import hydraulic as hy
+from hydromech.components import translational as tr
+from hydromech.core import Flange
+
+
+class Lever(Component):
+    """Ideal lever: flange_b moves n times flange_a; power balance f_a + n f_b = 0."""
+    n = Param(2.0, "", "ratio")
+
+    def setup(self):
+        self.flange_a = self.add_port(Flange, "flange_a")
+        self.flange_b = self.add_port(Flange, "flange_b")
+
+    def equations(self):
+        return [Eq(self.flange_b.s, self.n * self.flange_a.s),
+                Eq(self.flange_a.f + self.n * self.flange_b.f, 0)]
+
+
+def lever_system():
+    s = System("lever")
+    m1 = s.add(tr.Mass("m1", m=1.0, s0=0.01))
+    m2 = s.add(tr.Mass("m2", m=0.5))
+    k = s.add(tr.Spring("k", c=100.0))
+    fx = s.add(tr.Fixed("fx"))
+    lv = s.add(Lever("lv", n=2.0))
+    s.connect(k.flange_a, fx.flange)
+    s.connect(k.flange_b, m1.flange, lv.flange_a)
+    s.connect(lv.flange_b, m2.flange)
+    return s
+
+
+def test_connection_equations_become_aliases():
+    s = System("chain")
+    m = s.add(tr.Mass("m"))
+    k = s.add(tr.Spring("k"))
+    f = s.add(tr.Fixed("f"))
+    s.connect(m.flange, k.flange_b)
+    s.connect(k.flange_a, f.flange)
+    flat = flatten(s)
+    reduced = eliminate_aliases(flat)
+    # every across equation of a connection set and every zero-through one is gone
+    assert len(reduced.equations) < len(flat.equations)
+    assert sp.Symbol("k.flange_b.s", real=True) in reduced.aliases
+    for eq in reduced.equations:
+        assert len(sp.Add.make_args(eq.expr)) > 1 or eq.expr.free_symbols
+
+
+def test_index_reduction_differentiates_a_lever_constraint():
+    flat = extract_events(eliminate_aliases(flatten(lever_system())))
+    red = reduce_index(flat)
+    # the lever constraint s2 = n s1 is not an alias: Pantelides must differentiate it twice
+    assert max(e.level for e in red.equations) == 2
+    assert len(red.states) == 2            # one position and one velocity survive
+    # one derivative is demoted to algebraic per differentiated equation
+    assert len(red.dummies) == sum(1 for e in red.equations if e.level > 0)
+    blocks = sort_blocks(red)
+    assert sum(len(b.unknowns) for b in blocks) == len(red.equations)
+
+
+def test_blt_orders_explicit_assignments_before_use():
+    s = System("cyl")
+    m = s.add(tr.Mass("m", m=10.0))
+    p = s.add(hy.Piston("p"))
+    va = s.add(hy.Volume("va"))
+    vb = s.add(hy.Volume("vb"))
+    s.connect(p.port_A, va.port)
+    s.connect(p.port_B, vb.port)
+    s.connect(p.flange, m.flange)
+    model = s.compile()
+    assert {str(x) for x in model.states} == {"m.s", "m.v", "va.p", "vb.p"}
+    done = set(model.states) | set(model.params)
+    for b in model.blocks:
+        assert b.explicit                          # this network has no algebraic loop
+        needed = b.solution.free_symbols - set(model.params)
+        assert needed <= done, f"{b} uses something not yet computed"
+        done |= set(b.unknowns)
+
+
+def test_discontinuities_become_event_indicators():
+    class Stop(Component):
+        def setup(self):
+            self.flange = self.add_port(Flange, "flange")
+
+        def equations(self):
+            x = self.flange.s
+            return [Eq(self.flange.f, sp.Piecewise((1e6 * (x - 0.01), x > 0.01), (0, True))
+                       + 5 * sp.sign(self.der(x)) + sp.Max(x, 0))]
+    s = System("ev")
+    m = s.add(tr.Mass("m"))
+    st = s.add(Stop("st"))
+    s.connect(m.flange, st.flange)
+    model = s.compile()
+    z = {sp.srepr(e) for e in model.indicators}
+    assert len(model.indicators) == 3, model.indicators
+    text = str(model)
+    assert "__mode_" in text and "Piecewise" not in str(model.indicators)
+    assert z  # each indicator is a smooth expression whose sign change is the event
