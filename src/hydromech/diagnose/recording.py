@@ -45,8 +45,8 @@ class Recording:
 
     @property
     def dt(self) -> float:
-        """Sample interval [s]."""
-        return float(self.time[1] - self.time[0])
+        """Mean sample interval [s]."""
+        return float(self.time[-1] - self.time[0]) / (self.time.size - 1)
 
     @property
     def fs(self) -> float:
@@ -115,9 +115,10 @@ def validate(rec: Recording) -> None:
 
 def resample_uniform(rec: Recording, dt: float | None = None) -> Recording:
     """Uniformly sampled copy (linear interpolation) if the sampling is uneven, with a warning;
-    the recording itself when it already is uniform (relative jitter < 1e-6)."""
+    the recording itself when it already is uniform (jitter below 0.1 % of the interval, as
+    time stamps rounded by the acquisition system have)."""
     d = np.diff(rec.time)
-    if dt is None and np.ptp(d) <= 1e-6 * np.mean(d):
+    if dt is None and np.ptp(d) <= 1e-3 * np.mean(d):
         return rec
     dt = dt or float(np.mean(d))
     t = np.arange(rec.time[0], rec.time[-1] + 0.5 * dt, dt)
