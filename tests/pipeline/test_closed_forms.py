@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 import hydromech
-from models import (cylinder_oscillator, friction_mass, mass_spring_damper, orifice_between_sources,
+from pipeline_models import (cylinder_oscillator, friction_mass, mass_spring_damper, orifice_between_sources,
                     rigid_masses)
 
 

@@ -410,8 +410,11 @@ def _render(model, lay, info, eval_body, z_body, jac_body, max_work) -> str:
         if p is None:    # solver.rtol
             pmin.append(1e-14), pmax.append(1e-1)
             continue
-        lo = -math.inf if p.min is None else (p.min if p.min_inclusive else math.nextafter(p.min, math.inf))
-        hi = math.inf if p.max is None else (p.max if p.max_inclusive else math.nextafter(p.max, -math.inf))
+        # the FMU checks the closed range of modelDescription.xml; an excluded bound itself
+        # (a zero mass) is refused at build time in Python and gives a non-finite derivative
+        # at run time, which the runtime reports
+        lo = -math.inf if p.min is None else p.min
+        hi = math.inf if p.max is None else p.max
         pmin.append(lo), pmax.append(hi)
     nominal = [model.var_info[x].nominal if x in model.var_info else 1.0 for x in model.states]
     out = [

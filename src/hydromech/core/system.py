@@ -118,7 +118,7 @@ class System:
 
         path: target .fmu file (default ``<name>.fmu`` in the working directory); an existing
         file is only replaced when ``overwrite`` is True.  Returns the path written."""
-        from ..fmu_export import export_fmu
+        from ..fmu_export.export import export_fmu
         return export_fmu(self, path, overwrite=overwrite, **options)
 
     # ---- internals ---------------------------------------------------------------------
