@@ -1,29 +1,15 @@
-"""FMU export: modelDescription.xml, the fixed C runtime, compile and zip."""
-from __future__ import annotations
+"""FMU export: the fixed C runtime (runtime/), modelDescription.xml and the build.
 
-import os
-import time as _time
-from pathlib import Path
+    from hydromech.fmu_export import export_fmu, build_fmu
+    export_fmu(system, "rig.fmu")       # a System: compile, generate C, build
+    build_fmu(info, "rig.fmu")          # info: ModelInfo from the code generator
+"""
+from .build import build_fmu, find_compiler
+from .errors import BuildError
+from .export import export_fmu
+from .model_description import model_description_xml, model_identifier
+from .model_info import ModelInfo, ScalarVariable
+from .units import BaseUnit, parse_unit
 
-
-def export_fmu(system, path=None, *, overwrite: bool = False, compiled=None, cflags=None):
-    """Compile ``system`` and write an FMI 2.0 FMU (CS + ME) at ``path`` [default
-    ``<system name>.fmu``].  Returns the Path.  Timings of each stage are attached to the
-    returned path object's ``timings`` attribute is not possible, so they are stored on
-    ``system.last_export_timings`` (seconds: symbolic, codegen, compile)."""
-    from ..codegen.c_model import generate
-    from .build import build_fmu
-
-    path = Path(path if path is not None else f"{system.name}.fmu")
-    if path.exists() and not overwrite:
-        # fail before any work: nothing the user has on disk is replaced unasked
-        raise FileExistsError(f"{path} exists; pass overwrite=True to replace it")
-    t0 = _time.perf_counter()
-    model = compiled if compiled is not None else system.compile()
-    t1 = _time.perf_counter()
-    info = generate(model)
-    t2 = _time.perf_counter()
-    out = build_fmu(info, path, overwrite=overwrite, cflags=cflags)
-    t3 = _time.perf_counter()
-    system.last_export_timings = {"symbolic": t1 - t0, "codegen": t2 - t1, "compile": t3 - t2}
-    return Path(os.fspath(out))
+__all__ = ["export_fmu", "build_fmu", "find_compiler", "BuildError", "model_description_xml",
+           "model_identifier", "ModelInfo", "ScalarVariable", "BaseUnit", "parse_unit"]

@@ -7,7 +7,13 @@ from dataclasses import dataclass, field
 
 @dataclass
 class ScalarVariable:
-    """One FMI real variable.  ``vr`` is its index in the runtime's value array r[]."""
+    """One FMI real variable.  ``vr`` is its index in the runtime's value array r[].
+
+    FMI 2.0 rules the exporter enforces (ValueError naming the variable otherwise): a start value
+    exactly when initial (or its default) is 'exact'/'approx', or for inputs; states need one
+    (initial='exact' or 'approx': the runtime solves no initial equations); inputs carry no
+    initial.  For parameters, min/max must equal hm_param_min/max of model.c (None = open), and
+    start values and names must equal hm_start/hm_names - the build checks all of these."""
     name: str
     vr: int
     causality: str               # 'parameter', 'input', 'output', 'local'

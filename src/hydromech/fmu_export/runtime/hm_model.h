@@ -9,6 +9,24 @@
  * the right-hand side is therefore smooth; the runtime locates sign changes of the indicators,
  * and at each event sets modes[i] = (z[i] >= 0) ? +1 : -1, re-evaluating until the modes are
  * consistent.
+ *
+ * What the runtime relies on (refinements of the above, no new symbols):
+ *  - hm_eval, hm_event_indicators and hm_jacobian are pure functions of (t, r[], modes): the
+ *    integrator calls them at trial points (Rosenbrock stages, root-finding iterates) that are
+ *    later discarded, so no static or global state may carry over between calls.
+ *  - The indicators must be continuous in time while the modes are frozen (z is evaluated on the
+ *    old branch past the crossing), and an indicator that should trigger an event must change
+ *    sign, not just touch zero.
+ *  - Every array is defined even when its count is 0: C99 has no empty arrays, so give it one
+ *    dummy element (e.g. const int hm_inputs[1] = {-1}; with hm_n_inputs = 0).
+ *  - hm_names[] has no NULL entries; hm_nominal[] > 0; hm_vr_rtol is one of hm_params[].
+ *  - hm_start[] holds the start value of every real; states start from it (the runtime solves
+ *    no initial equations), derived reals are recomputed by hm_eval before anyone reads them.
+ *  - hm_param_min/max are checked, inclusive, when initialization ends (and when a tunable
+ *    parameter is set later); they must equal the min/max of the ModelInfo.
+ *  - The exporter compiles model.c together with the runtime and a generated hm_variables.c,
+ *    then checks hm_guid, the counts, the vr lists, names, start values, nominals and parameter
+ *    ranges against the ModelInfo; a mismatch is a BuildError.
  */
 #ifndef HM_MODEL_H
 #define HM_MODEL_H
@@ -55,7 +73,9 @@ void hm_event_indicators(hm_ctx *ctx, double t, const double *r, double *z);
 /* Analytic Jacobian at the current r[] (call after hm_eval), row-major, dense:
  * (hm_n_states + hm_n_outputs) rows = derivatives then outputs;
  * (hm_n_states + hm_n_inputs + 1) columns = states, inputs, then time.
- * Returns HM_OK or HM_FAIL. */
+ * Returns HM_OK or HM_FAIL.  The integrator uses the df/dx block and the df/dt column (zero for
+ * an autonomous model); fmi2GetDirectionalDerivative uses all of it.  Entries must be exact:
+ * Rosenbrock methods lose their order with an approximate Jacobian. */
 int  hm_jacobian(hm_ctx *ctx, double t, const double *r, const int *modes, double *J);
 
 /* Dense LU with partial pivoting, provided by the runtime (generated Newton loops call them).

@@ -1,0 +1,469 @@
+/* solver.c - the integrator behind fmi2DoStep: Rodas4 with state-event location.
+ *
+ * Rodas4 (Hairer & Wanner, Solving ODEs II, section IV.7, code rodas.f) is a 6-stage
+ * Rosenbrock method of order 4 with an embedded order-3 solution; it is L-stable and stiffly
+ * accurate, so it damps the fast modes of stiff hydraulics (oil compressibility against small
+ * volumes) instead of resolving them.  Each stage solves a linear system with the same matrix
+ * E = I/(gamma h) - df/dx, built from the analytic Jacobian of hm_jacobian; there is no Newton
+ * iteration to fail.
+ *
+ * Between events the modes are frozen, so the right-hand side is smooth over a step.  After
+ * every accepted step the event indicators are evaluated at the new point; if one disagrees
+ * with its mode, the earliest sign change is located on the cubic Hermite interpolant of the
+ * step, the state is moved to just after it, the modes are updated, and the integration restarts
+ * from there. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "hm_runtime.h"
+
+#define SAFETY        0.9      /* aim the next step at 90% of the error-optimal one */
+#define FAC_SHRINK    0.2      /* a rejected step shrinks at most 5x at once ... */
+#define FAC_GROW      6.0      /* ... an accepted one grows at most 6x (as in rodas.f) */
+#define FAIL_SHRINK   0.25     /* after a failed evaluation or singular matrix */
+#define EVENT_SHRINK  0.5      /* restart after an event with half the step that found it */
+#define MAX_STEPS     500000L  /* accepted steps within one fmi2DoStep */
+#define MAX_REJECTS   40       /* consecutive rejections before giving up */
+#define MAX_EVENTS    10000L   /* events within one fmi2DoStep (Zeno behaviour) */
+#define MAX_ROOT_ITER 100
+#define H_FLOOR_REL   1e-14    /* smallest step relative to max(1, |t|) */
+#define T_TOL_REL     1e-12    /* event time tolerance relative to max(1, |t|) */
+
+/* Rodas4 coefficients in the W-transformed form of rodas.f: stage i solves
+ *   E k_i = f(t + c_i h, y0 + sum_j A_ij k_j) + sum_j (C_ij / h) k_j + d_i h df/dt.
+ * Row 5 is the embedded stage: its argument y0 + sum A_5j k_j + k_5 is the order-3 solution;
+ * the order-4 solution adds k_6, which is therefore also the error estimate. */
+static const double GAMMA = 0.25;
+static const double A[6][5] = {
+    {0.0, 0.0, 0.0, 0.0, 0.0},
+    {1.544000000000000, 0.0, 0.0, 0.0, 0.0},
+    {0.9466785280815826, 0.2557011698983284, 0.0, 0.0, 0.0},
+    {3.314825187068521, 2.896124015972201, 0.9986419139977817, 0.0, 0.0},
+    {1.221224509226641, 6.019134481288629, 12.53708332932087, -0.6878860361058950, 0.0},
+    {1.221224509226641, 6.019134481288629, 12.53708332932087, -0.6878860361058950, 1.0},
+};
+static const double C[6][5] = {
+    {0.0, 0.0, 0.0, 0.0, 0.0},
+    {-5.668800000000000, 0.0, 0.0, 0.0, 0.0},
+    {-2.430093356833875, -0.2063599157091915, 0.0, 0.0, 0.0},
+    {-0.1073529058151375, -9.594562251023355, -20.47028614809616, 0.0, 0.0},
+    {7.496443313967647, -10.24680431464352, -33.99990352819905, 11.70890893206160, 0.0},
+    {8.083246795921522, -7.981132988064893, -31.52159432874371, 16.31930543123136,
+     -6.058818238834054},
+};
+static const double CT[6] = {0.0, 0.386, 0.21, 0.63, 1.0, 1.0};
+static const double D[6] = {0.25, -0.1043, 0.1035, -0.03620000000000023, 0.0, 0.0};
+
+static double dmax(double a, double b) { return a > b ? a : b; }
+static double dmin(double a, double b) { return a < b ? a : b; }
+
+int hm_solver_alloc(hm_instance *inst)
+{
+    hm_solver *s = &inst->sol;
+    size_t nx = (size_t)(hm_n_states > 0 ? hm_n_states : 1);
+    size_t nz = (size_t)(hm_n_events > 0 ? hm_n_events : 1);
+
+    s->y0 = (double *)calloc(nx, sizeof(double));
+    s->f0 = (double *)calloc(nx, sizeof(double));
+    s->y1 = (double *)calloc(nx, sizeof(double));
+    s->f1 = (double *)calloc(nx, sizeof(double));
+    s->k = (double *)calloc(6 * nx, sizeof(double));
+    s->ytmp = (double *)calloc(nx, sizeof(double));
+    s->ftmp = (double *)calloc(nx, sizeof(double));
+    s->ft = (double *)calloc(nx, sizeof(double));
+    s->sc = (double *)calloc(nx, sizeof(double));
+    s->E = (double *)calloc(nx * nx, sizeof(double));
+    s->piv = (int *)calloc(nx, sizeof(int));
+    s->zlo = (double *)calloc(nz, sizeof(double));
+    s->zhi = (double *)calloc(nz, sizeof(double));
+    s->zmid = (double *)calloc(nz, sizeof(double));
+    if (!s->y0 || !s->f0 || !s->y1 || !s->f1 || !s->k || !s->ytmp || !s->ftmp || !s->ft
+        || !s->sc || !s->E || !s->piv || !s->zlo || !s->zhi || !s->zmid)
+        return HM_FAIL;
+    return HM_OK;
+}
+
+void hm_solver_free(hm_instance *inst)
+{
+    hm_solver *s = &inst->sol;
+    free(s->y0); free(s->f0); free(s->y1); free(s->f1); free(s->k);
+    free(s->ytmp); free(s->ftmp); free(s->ft); free(s->sc); free(s->E); free(s->piv);
+    free(s->zlo); free(s->zhi); free(s->zmid);
+}
+
+static const char *state_name(int i)
+{
+    int vr = hm_states[i];
+    return (vr >= 0 && vr < hm_n_reals && hm_names[vr]) ? hm_names[vr] : "?";
+}
+
+static void put_state(hm_instance *inst, const double *y)
+{
+    int i;
+    for (i = 0; i < hm_n_states; i++) inst->r[hm_states[i]] = y[i];
+    inst->dirty = 1;
+}
+
+/* f = dx/dt at (t, y) with the frozen modes; leaves r[] evaluated there. */
+static int rhs(hm_instance *inst, double t, const double *y, double *f)
+{
+    int i;
+    put_state(inst, y);
+    if (hm_evaluate(inst, t, 0) != HM_OK) return HM_FAIL;
+    for (i = 0; i < hm_n_states; i++) f[i] = inst->r[hm_ders[i]];
+    return HM_OK;
+}
+
+/* df/dx (left in inst->jac) and df/dt (copied to sol.ft) at the point r[] was evaluated at. */
+static int jacobian(hm_instance *inst, double t)
+{
+    int nx = hm_n_states, ncol = hm_n_states + hm_n_inputs + 1;
+    int i, j;
+
+    inst->stats.jacobians++;
+    inst->ctx.msg[0] = '\0';
+    if (hm_jacobian(&inst->ctx, t, inst->r, inst->modes, inst->jac) != HM_OK) {
+        hm_set_err(inst, "Jacobian evaluation failed at t = %.17g s: %s", t,
+                   inst->ctx.msg[0] ? inst->ctx.msg : "(no reason given)");
+        return HM_FAIL;
+    }
+    for (i = 0; i < nx; i++) {
+        for (j = 0; j < nx; j++) {
+            if (!isfinite(inst->jac[i * ncol + j])) {
+                hm_set_err(inst, "non-finite Jacobian entry d der(%s)/d %s = %g at t = %.17g s",
+                           state_name(i), state_name(j), inst->jac[i * ncol + j], t);
+                return HM_FAIL;
+            }
+        }
+        inst->sol.ft[i] = inst->jac[i * ncol + nx + hm_n_inputs];
+        if (!isfinite(inst->sol.ft[i])) {
+            hm_set_err(inst, "non-finite Jacobian entry d der(%s)/dt = %g at t = %.17g s",
+                       state_name(i), inst->sol.ft[i], t);
+            return HM_FAIL;
+        }
+    }
+    return HM_OK;
+}
+
+/* One Rodas4 step of size h from (t, y0) using f0 and the Jacobian at that point.  On HM_OK,
+ * y1 holds the new state and *err the RMS of the error weighted by
+ * sc_i = atol_i + rtol max(|y0_i|, |y1_i|), atol_i = rtol nominal_i; *worst is the state with the
+ * largest weighted error.  HM_FAIL (evaluation failed, singular matrix, non-finite result) means
+ * the step must be retried smaller. */
+static int rodas_step(hm_instance *inst, double t, double h, double rtol, double *err, int *worst)
+{
+    hm_solver *s = &inst->sol;
+    int nx = hm_n_states, ncol = hm_n_states + hm_n_inputs + 1;
+    double fac = 1.0 / (h * GAMMA), sum = 0.0, wmax = -1.0;
+    double *k6 = s->k + 5 * nx;
+    int i, j, m;
+
+    for (i = 0; i < nx; i++) {
+        for (j = 0; j < nx; j++) s->E[i * nx + j] = -inst->jac[i * ncol + j];
+        s->E[i * nx + i] += fac;
+    }
+    if (hm_lu_factor(nx, s->E, s->piv) != 0) {
+        hm_set_err(inst, "the iteration matrix I/(gamma h) - df/dx is singular at t = %.17g s "
+                   "with h = %g s", t, h);
+        return HM_FAIL;
+    }
+    for (i = 0; i < 6; i++) {
+        double *ki = s->k + i * nx;
+        if (i == 0) {
+            memcpy(ki, s->f0, (size_t)nx * sizeof(double));
+        } else {
+            for (m = 0; m < nx; m++) {
+                double y = s->y0[m];
+                for (j = 0; j < i; j++) y += A[i][j] * s->k[j * nx + m];
+                s->ytmp[m] = y;
+            }
+            if (rhs(inst, t + CT[i] * h, s->ytmp, s->ftmp) != HM_OK) return HM_FAIL;
+            for (m = 0; m < nx; m++) {
+                double v = s->ftmp[m];
+                for (j = 0; j < i; j++) v += (C[i][j] / h) * s->k[j * nx + m];
+                ki[m] = v;
+            }
+        }
+        if (D[i] != 0.0)
+            for (m = 0; m < nx; m++) ki[m] += h * D[i] * s->ft[m];
+        hm_lu_solve(nx, s->E, s->piv, ki);
+    }
+    *worst = 0;
+    for (m = 0; m < nx; m++) {
+        double e;
+        s->y1[m] = s->ytmp[m] + k6[m];      /* ytmp is the argument of the last stage */
+        s->sc[m] = rtol * hm_nominal[m] + rtol * dmax(fabs(s->y0[m]), fabs(s->y1[m]));
+        e = k6[m] / s->sc[m];
+        sum += e * e;
+        if (!isfinite(s->y1[m]) || !isfinite(e)) {
+            *worst = m;
+            hm_set_err(inst, "non-finite state %s = %g after a step from t = %.17g s with h = %g s",
+                       state_name(m), s->y1[m], t, h);
+            return HM_FAIL;
+        }
+        if (fabs(e) > wmax) { wmax = fabs(e); *worst = m; }
+    }
+    *err = sqrt(sum / nx);
+    return HM_OK;
+}
+
+static double wrms(const double *v, const double *sc, int n)
+{
+    double sum = 0.0;
+    int i;
+    for (i = 0; i < n; i++) sum += (v[i] / sc[i]) * (v[i] / sc[i]);
+    return sqrt(sum / n);
+}
+
+/* First step size [s] (Hairer, Norsett & Wanner, Solving ODEs I, II.4): a step such that an
+ * explicit Euler step would change y by ~1% of its scale, refined by an estimate of the second
+ * derivative; the error controller corrects it within a few steps.  Overwrites r[]. */
+static double initial_step(hm_instance *inst, double t, double span, double rtol)
+{
+    hm_solver *s = &inst->sol;
+    int nx = hm_n_states, i;
+    double d0, d1, d2, h0, h1;
+
+    if (!(span > 0.0)) return 0.0;   /* nothing to step over; the next call estimates again */
+    for (i = 0; i < nx; i++) s->sc[i] = rtol * hm_nominal[i] + rtol * fabs(s->y0[i]);
+    d0 = wrms(s->y0, s->sc, nx);
+    d1 = wrms(s->f0, s->sc, nx);
+    h0 = (d0 < 1e-5 || d1 < 1e-5) ? 1e-6 : 0.01 * d0 / d1;
+    h0 = dmin(h0, span);
+    for (i = 0; i < nx; i++) s->ytmp[i] = s->y0[i] + h0 * s->f0[i];
+    if (rhs(inst, t + h0, s->ytmp, s->ftmp) != HM_OK) return 0.1 * h0;
+    for (i = 0; i < nx; i++) s->ftmp[i] -= s->f0[i];
+    d2 = wrms(s->ftmp, s->sc, nx) / h0;
+    if (!isfinite(d2)) return 0.1 * h0;
+    if (dmax(d1, d2) <= 1e-15) h1 = dmax(1e-6, 1e-3 * h0);
+    else h1 = pow(0.01 / dmax(d1, d2), 1.0 / 5.0);   /* 1/(order + 1) */
+    return dmin(dmin(100.0 * h0, h1), span);
+}
+
+/* Cubic Hermite interpolant of the step (t0, y0, f0) -> (t0 + h, y1, f1) at time t. */
+static void interpolate(const hm_solver *s, int nx, double t0, double h, double t, double *out)
+{
+    double th = (t - t0) / h, th2 = th * th, th3 = th2 * th;
+    double h00 = 2 * th3 - 3 * th2 + 1, h10 = th3 - 2 * th2 + th;
+    double h01 = -2 * th3 + 3 * th2, h11 = th3 - th2;
+    int i;
+    for (i = 0; i < nx; i++)
+        out[i] = h00 * s->y0[i] + h10 * h * s->f0[i] + h01 * s->y1[i] + h11 * h * s->f1[i];
+}
+
+/* Event indicators at time t inside the step, on the interpolant, with the old modes. */
+static int indicators_at(hm_instance *inst, double t0, double h, double t, double *z)
+{
+    interpolate(&inst->sol, hm_n_states, t0, h, t, inst->sol.ytmp);
+    put_state(inst, inst->sol.ytmp);
+    if (hm_evaluate(inst, t, 0) != HM_OK) return HM_FAIL;
+    hm_event_indicators(&inst->ctx, t, inst->r, z);
+    return HM_OK;
+}
+
+static int changed_any(const hm_instance *inst, const double *z)
+{
+    int i;
+    for (i = 0; i < hm_n_events; i++)
+        if ((z[i] >= 0.0 ? 1 : -1) != inst->modes[i]) return 1;
+    return 0;
+}
+
+/* Locate the earliest sign change of the indicators in (t0, t0 + h]: sol.zlo holds them at t0
+ * (agreeing with the modes), sol.zhi at t0 + h (at least one disagreeing).  Illinois-modified
+ * regula falsi on the bracket [tlo, thi], as in CVODE's root finder: the estimate is the
+ * earliest secant root among the indicators that changed; when the same end moves twice in a
+ * row the stale end's value is weighted down so the bracket keeps shrinking from both sides.
+ * Returns in *t_event the right end of the final bracket, a point just after the root. */
+static int locate_event(hm_instance *inst, double t0, double h, double *t_event)
+{
+    hm_solver *s = &inst->sol;
+    int nz = hm_n_events, i, iter, side = 0, side_prev = 0;
+    double tlo = t0, thi = t0 + h, alpha = 1.0;
+    double ttol = T_TOL_REL * dmax(1.0, fabs(thi));
+
+    for (iter = 0; iter < MAX_ROOT_ITER && thi - tlo > ttol; iter++) {
+        double tmid = thi;
+        for (i = 0; i < nz; i++) {
+            if ((s->zhi[i] >= 0.0 ? 1 : -1) != inst->modes[i]) {
+                double tr = thi - (thi - tlo) * s->zhi[i] / (s->zhi[i] - alpha * s->zlo[i]);
+                if (tr < tmid) tmid = tr;
+            }
+        }
+        /* Keep the trial point inside the bracket so that it shrinks by at least ttol/2. */
+        if (tmid - tlo < 0.5 * ttol) tmid = tlo + 0.5 * ttol;
+        if (thi - tmid < 0.5 * ttol) tmid = thi - 0.5 * ttol;
+        if (indicators_at(inst, t0, h, tmid, s->zmid) != HM_OK) return HM_FAIL;
+        if (changed_any(inst, s->zmid)) {
+            thi = tmid;
+            memcpy(s->zhi, s->zmid, (size_t)nz * sizeof(double));
+            side = 1;
+        } else {
+            tlo = tmid;
+            memcpy(s->zlo, s->zmid, (size_t)nz * sizeof(double));
+            side = 2;
+        }
+        if (side == side_prev) alpha = (side == 1) ? 0.5 * alpha : 2.0 * alpha;
+        else alpha = 1.0;
+        side_prev = side;
+    }
+    if (thi - tlo > ttol)
+        hm_log(inst, fmi2OK, HM_LOG_EVENTS, "event near t = %.17g s located only to %g s",
+               thi, thi - tlo);
+    *t_event = thi;
+    return HM_OK;
+}
+
+/* On failure: put r[] back to the last accepted point so that getters show a consistent state at
+ * the last successful time, and keep the reason in inst->err. */
+static int fail_at(hm_instance *inst, double t, const char *why)
+{
+    char msg[sizeof inst->err];
+    snprintf(msg, sizeof msg, "%s", why);
+    put_state(inst, inst->sol.y0);
+    (void)hm_evaluate(inst, t, 0);
+    inst->time = t;
+    memcpy(inst->err, msg, sizeof msg);
+    hm_log(inst, fmi2OK, HM_LOG_SOLVER, "integrator gave up at t = %.17g s: %s", t, msg);
+    return HM_FAIL;
+}
+
+int hm_solver_integrate(hm_instance *inst, double t_end)
+{
+    hm_solver *s = &inst->sol;
+    int nx = hm_n_states, nz = hm_n_events;
+    double t = inst->time, t_start = inst->time, rtol = hm_rtol(inst), h, err = 0.0;
+    double h_carry;
+    long steps = 0, events = 0;
+    int rejects = 0, worst = 0, changed, need_jac = 1, i;
+    char why[sizeof inst->err], tmp[sizeof inst->err];
+
+    /* The start point: inputs or tunable parameters may have changed since the last step, which
+     * may flip indicators - an event at the communication point. */
+    if (hm_evaluate(inst, t, 1) != HM_OK) return HM_FAIL;
+    hm_event_indicators(&inst->ctx, t, inst->r, inst->z);
+    if (nz > 0 && hm_mode_mismatch(inst, inst->z) >= 0) {
+        if (hm_update_modes(inst, t, &changed) != HM_OK) return HM_FAIL;
+        if (changed) inst->stats.events++;
+    }
+    if (nx == 0) {   /* nothing to integrate: the model is algebraic in time */
+        if (hm_evaluate(inst, t_end, 1) != HM_OK) return HM_FAIL;
+        if (hm_update_modes(inst, t_end, &changed) != HM_OK) return HM_FAIL;
+        if (changed) inst->stats.events++;
+        inst->time = t_end;
+        return HM_OK;
+    }
+    for (i = 0; i < nx; i++) {
+        s->y0[i] = inst->r[hm_states[i]];
+        s->f0[i] = inst->r[hm_ders[i]];
+    }
+    if (nz > 0) hm_event_indicators(&inst->ctx, t, inst->r, s->zlo);
+    if (jacobian(inst, t) != HM_OK) return fail_at(inst, t, inst->err);
+    need_jac = 0;
+    h = s->h;
+    if (!(h > 0.0) || !isfinite(h)) h = initial_step(inst, t, t_end - t, rtol);
+    h_carry = h;
+    why[0] = '\0';
+
+    for (;;) {
+        double remaining = t_end - t, h_natural, t1;
+        int last = 0;
+
+        if (remaining <= H_FLOOR_REL * dmax(1.0, fabs(t_end))) break;   /* landed */
+        if (steps >= MAX_STEPS) {
+            snprintf(tmp, sizeof tmp, "more than %ld steps between t = %.17g s and %.17g s "
+                     "(stuck at t = %.17g s with h = %g s)", MAX_STEPS, t_start, t_end, t, h);
+            return fail_at(inst, t, tmp);
+        }
+        if (need_jac) {
+            /* r[] is evaluated at (t, y0) here: after an accepted step or an event restart. */
+            if (jacobian(inst, t) != HM_OK) return fail_at(inst, t, inst->err);
+            need_jac = 0;
+        }
+        h_natural = h;
+        if (t + 1.01 * h >= t_end) { h = remaining; last = 1; }   /* land exactly on t_end */
+        if (h < H_FLOOR_REL * dmax(1.0, fabs(t))) {
+            snprintf(tmp, sizeof tmp, "step size %g s at t = %.17g s fell below the floor; "
+                     "last rejection: %s", h, t, why[0] ? why : "(none)");
+            return fail_at(inst, t, tmp);
+        }
+
+        if (rodas_step(inst, t, h, rtol, &err, &worst) != HM_OK) {
+            snprintf(why, sizeof why, "%s", inst->err);
+            h *= FAIL_SHRINK;
+        } else if (err > 1.0) {
+            snprintf(why, sizeof why, "error test failed with h = %g s: weighted error %.3g, "
+                     "largest in state %s", h, err, state_name(worst));
+            h *= dmax(FAC_SHRINK, SAFETY * pow(err, -0.25));
+        } else {
+            t1 = last ? t_end : t + h;
+            if (rhs(inst, t1, s->y1, s->f1) == HM_OK) {
+                double fac = dmin(FAC_GROW, dmax(FAC_SHRINK, SAFETY * pow(dmax(err, 1e-10), -0.25)));
+                double h_new = h * (rejects > 0 ? dmin(fac, 1.0) : fac);
+                double t_event, *swap;
+
+                steps++;
+                inst->stats.steps++;
+                rejects = 0;
+                if (nz > 0) hm_event_indicators(&inst->ctx, t1, inst->r, s->zhi);
+                if (nz > 0 && changed_any(inst, s->zhi)) {
+                    if (++events > MAX_EVENTS) {
+                        snprintf(tmp, sizeof tmp, "more than %ld events between t = %.17g s and "
+                                 "%.17g s (Zeno behaviour?)", MAX_EVENTS, t_start, t_end);
+                        return fail_at(inst, t, tmp);
+                    }
+                    if (locate_event(inst, t, h, &t_event) != HM_OK)
+                        return fail_at(inst, t, inst->err);
+                    interpolate(s, nx, t, h, t_event, s->ytmp);
+                    put_state(inst, s->ytmp);
+                    if (hm_update_modes(inst, t_event, &changed) != HM_OK) {
+                        snprintf(tmp, sizeof tmp, "%s", inst->err);
+                        return fail_at(inst, t, tmp);
+                    }
+                    if (changed) inst->stats.events++;
+                    hm_log(inst, fmi2OK, HM_LOG_EVENTS, "state event at t = %.17g s", t_event);
+                    t = t_event;
+                    for (i = 0; i < nx; i++) {
+                        s->y0[i] = inst->r[hm_states[i]];
+                        s->f0[i] = inst->r[hm_ders[i]];
+                    }
+                    hm_event_indicators(&inst->ctx, t, inst->r, s->zlo);
+                    need_jac = 1;
+                    h = EVENT_SHRINK * h;
+                    h_carry = h;
+                    continue;
+                }
+                t = t1;
+                swap = s->y0; s->y0 = s->y1; s->y1 = swap;
+                swap = s->f0; s->f0 = s->f1; s->f1 = swap;
+                if (nz > 0) memcpy(s->zlo, s->zhi, (size_t)nz * sizeof(double));
+                need_jac = 1;
+                /* A step cut short to land on t_end says nothing about the natural step size:
+                 * carry the larger one into the next communication interval. */
+                h_carry = last ? dmax(h_new, h_natural) : h_new;
+                h = h_new;
+                continue;
+            }
+            snprintf(why, sizeof why, "%s", inst->err);
+            h *= FAIL_SHRINK;
+        }
+        /* rejected */
+        inst->stats.rejected++;
+        if (++rejects > MAX_REJECTS) {
+            snprintf(tmp, sizeof tmp, "%d consecutive step rejections at t = %.17g s (h = %g s); "
+                     "last: %s", MAX_REJECTS, t, h, why);
+            return fail_at(inst, t, tmp);
+        }
+    }
+    s->h = h_carry;
+    /* Leave r[] evaluated exactly at t_end (t may differ from it by round-off) and fully checked. */
+    put_state(inst, s->y0);
+    if (hm_evaluate(inst, t_end, 1) != HM_OK) {
+        snprintf(tmp, sizeof tmp, "%s", inst->err);
+        return fail_at(inst, t, tmp);
+    }
+    inst->time = t_end;
+    return HM_OK;
+}
