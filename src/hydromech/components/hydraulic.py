@@ -1,0 +1,309 @@
+"""Hydraulics (isothermal, gauge pressure).
+
+Hydraulic ports carry pressure p [Pa] (across) and volume flow q [m3/s] into the component
+(through), as in Modelica.Fluid's and Simscape's isothermal liquid libraries.
+"""
+from __future__ import annotations
+
+from sympy import Eq, Max, Rational, pi, sqrt
+
+from ..core import Component, Flange, HydraulicPort, ModelError, Param
+from .signal import saturate
+from .translational import stop_force
+
+
+class TwoPort(Component):
+    """Partial model: port_a, port_b with dp = port_a.p - port_b.p [Pa] and the flow
+    q [m3/s] from port_a to port_b (port_a.q = q, port_b.q = -q)."""
+
+    def setup(self):
+        self.port_a = self.add_port(HydraulicPort, "port_a")
+        self.port_b = self.add_port(HydraulicPort, "port_b")
+        self.dp = self.variable("dp", "Pa", "pressure drop port_a -> port_b", nominal=1e6)
+        self.q = self.variable("q", "m3/s", "flow port_a -> port_b", nominal=1e-4)
+
+    def equations(self):
+        return [Eq(self.dp, self.port_a.p - self.port_b.p),
+                Eq(self.port_a.q, self.q),
+                Eq(self.port_a.q + self.port_b.q, 0)]
+
+
+def turbulent_flow(Cd, area, rho, dp, dp_lam):
+    """q [m3/s] through a sharp-edged orifice, Cd A sqrt(2|dp|/rho) sign(dp) for |dp| >> dp_lam,
+    with the square root regularised, q = Cd A sqrt(2/rho) dp / (dp^2 + dp_lam^2)^(1/4), so the
+    flow is smooth at dp = 0 (Simscape's form, RIG_SPEC section 3)."""
+    return Cd * area * sqrt(2 / rho) * dp / (dp**2 + dp_lam**2) ** Rational(1, 4)
+
+
+class Orifice(TwoPort):
+    """Sharp-edged turbulent orifice between port_a and port_b.
+
+    Parameters:
+        area [m2]      opening area (>= 0)
+        Cd [-]         discharge coefficient
+        rho [kg/m3]    fluid density
+        dp_lam [Pa]    pressure below which the square root is regularised
+    Ports: port_a, port_b
+    """
+    area = Param(1e-6, "m2", "opening area", min=0.0)
+    Cd = Param(0.611, "", "discharge coefficient", min=0.0, min_inclusive=False)
+    rho = Param(855.6, "kg/m3", "fluid density", min=0.0, min_inclusive=False)
+    dp_lam = Param(1e3, "Pa", "regularisation pressure of the square root", min=0.0,
+                   min_inclusive=False)
+
+    def equations(self):
+        return super().equations() + [
+            Eq(self.q, turbulent_flow(self.Cd, self.area, self.rho, self.dp, self.dp_lam))]
+
+
+class VariableOrifice(TwoPort):
+    """Sharp-edged turbulent orifice whose opening area is a signal (a proportional valve land).
+
+    Parameters:
+        Cd [-]         discharge coefficient
+        rho [kg/m3]    fluid density
+        dp_lam [Pa]    pressure below which the square root is regularised
+    Ports: port_a, port_b; A (signal input, m2: the opening area, clipped at 0 from below)
+    """
+    Cd = Param(0.611, "", "discharge coefficient", min=0.0, min_inclusive=False)
+    rho = Param(855.6, "kg/m3", "fluid density", min=0.0, min_inclusive=False)
+    dp_lam = Param(1e3, "Pa", "regularisation pressure of the square root", min=0.0,
+                   min_inclusive=False)
+
+    def setup(self):
+        super().setup()
+        self.A = self.input("A", "m2", "opening area", nominal=1e-6)
+
+    def equations(self):
+        area = Max(self.A.v, 0)
+        return super().equations() + [
+            Eq(self.q, turbulent_flow(self.Cd, area, self.rho, self.dp, self.dp_lam))]
+
+
+class LaminarResistance(TwoPort):
+    """Linear (laminar) line resistance: dp = R q.
+
+    Parameters: R [Pa s/m3] resistance (> 0).  Ports: port_a, port_b"""
+    R = Param(1e9, "Pa s/m3", "hydraulic resistance", min=0.0, min_inclusive=False)
+
+    def equations(self):
+        return super().equations() + [Eq(self.dp, self.R * self.q)]
+
+
+class PressureSource(Component):
+    """Ideal constant pressure source (supply), p [Pa] gauge.  Ports: port"""
+    p = Param(210e5, "Pa", "supply pressure")
+
+    def setup(self):
+        self.port = self.add_port(HydraulicPort, "port")
+
+    def equations(self):
+        return [Eq(self.port.p, self.p)]
+
+
+class Tank(PressureSource):
+    """Tank (reservoir) at pressure p [Pa] gauge, default 0.  Ports: port"""
+    p = Param(0.0, "Pa", "tank pressure")
+
+
+class Volume(Component):
+    """Compressible fixed volume of oil: dp/dt = E / V * q.
+
+    Parameters:
+        V [m3]     volume (> 0)
+        E [Pa]     bulk modulus (> 0)
+    Variables: p [Pa] (start via p0)
+    Ports: port
+    """
+    V = Param(1e-4, "m3", "volume", min=0.0, min_inclusive=False)
+    E = Param(1.295e9, "Pa", "bulk modulus of the oil", min=0.0, min_inclusive=False)
+
+    def __init__(self, name, p0=0.0, **params):
+        self._p0 = p0
+        super().__init__(name, **params)
+
+    def setup(self):
+        self.port = self.add_port(HydraulicPort, "port")
+        self.p = self.variable("p", "Pa", "pressure", start=self._p0, nominal=1e7,
+                               state_select="prefer")
+
+    def equations(self):
+        return [Eq(self.port.p, self.p), Eq(self.der(self.p), self.E / self.V * self.port.q)]
+
+
+class Piston(Component):
+    """Ideal double-acting piston (translational-hydraulic converter) in a fixed housing, with
+    incompressible chambers (connect Volumes to the ports for compliance).
+
+    Chamber A grows with the rod position s = flange.s [m]: port_A.q = A ds/dt,
+    port_B.q = -A ds/dt; the rod pushes with (p_A - p_B) A [N].
+
+    Parameters:
+        A [m2]   piston area, both sides (> 0)
+    Ports: port_A, port_B (hydraulic), flange (rod)
+    """
+    A = Param(5.497e-4, "m2", "piston area", min=0.0, min_inclusive=False)
+
+    def setup(self):
+        self.port_A = self.add_port(HydraulicPort, "port_A")
+        self.port_B = self.add_port(HydraulicPort, "port_B")
+        self.flange = self.add_port(Flange, "flange")
+
+    def equations(self):
+        v = self.der(self.flange.s)
+        return [Eq(self.port_A.q, self.A * v),
+                Eq(self.port_B.q, -self.A * v),
+                Eq(self.flange.f, -(self.port_A.p - self.port_B.p) * self.A)]
+
+
+class DoubleActingCylinder(Component):
+    """Double-acting, equal-area hydraulic cylinder in a fixed housing: the two compressible
+    chambers, the piston area that couples them to the rod, the end stops and an optional
+    cross-piston leakage (thesis section 4.2.1, eqs. 4.11-4.12 with alpha = 1).
+
+    The rod's mass and friction are not inside: connect a Mass and a StribeckFriction to
+    ``flange``, so either can be changed or left out on its own.  With x = flange.s measured
+    from the centre, positive out of chamber A, and Q_A, Q_B the flows into port_A, port_B:
+
+        p_A' = E / (V_0 + A_p x) (Q_A - A_p x' - q_leak)
+        p_B' = E / (V_0 - A_p x) (Q_B + A_p x' + q_leak),   q_leak = C_leak (p_A - p_B)
+
+    and the cylinder pushes the rod with (p_A - p_B) A_p + F_stop, where F_stop is the end-stop
+    force of the hard stops at x = +-S (stiffness K_stop, damping D_stop, acting only beyond a
+    stop).  V_0 must exceed A_p S, so that neither chamber vanishes inside the stroke.
+
+    Parameters:
+        A_p [m2]             piston area, both sides (> 0)
+        V_0 [m3]             chamber volume at the centre, dead and line volume included (> 0)
+        E [Pa]               bulk modulus of the oil (> 0)
+        S [m]                half stroke: the end stops are at x = +-S (> 0)
+        K_stop [N/m]         end-stop contact stiffness (>= 0)
+        D_stop [N s/m]       end-stop contact damping (>= 0)
+        C_leak [m3/(s Pa)]   cross-piston leakage coefficient, A to B (>= 0, default 0)
+    Variables: p_A, p_B [Pa] chamber pressures (start via p_A0, p_B0), x [m] rod position,
+        v [m/s] rod velocity, F_stop [N] end-stop force on the rod, q_leak [m3/s] leakage A -> B
+    Ports: port_A, port_B (hydraulic), flange (rod, translational)
+    """
+    A_p = Param(5.497e-4, "m2", "piston area (both sides)", min=0.0, min_inclusive=False)
+    V_0 = Param(1.37e-4, "m3", "chamber volume at the centre incl. dead volume", min=0.0,
+                min_inclusive=False)
+    E = Param(1.295e9, "Pa", "bulk modulus of the oil", min=0.0, min_inclusive=False)
+    S = Param(0.125, "m", "half stroke (end stops at +-S)", min=0.0, min_inclusive=False)
+    K_stop = Param(1e9, "N/m", "end-stop contact stiffness", min=0.0)
+    D_stop = Param(1e5, "N s/m", "end-stop contact damping", min=0.0)
+    C_leak = Param(0.0, "m3/(s Pa)", "cross-piston leakage coefficient", min=0.0)
+
+    def __init__(self, name, p_A0=0.0, p_B0=0.0, **params):
+        self._p0 = (p_A0, p_B0)
+        super().__init__(name, **params)
+        A_p, V_0, S = (self.params[k].value for k in ("A_p", "V_0", "S"))
+        if V_0 <= A_p * S:
+            raise ModelError(f"cylinder '{name}': V_0 = {V_0:g} m3 must exceed A_p S = "
+                             f"{A_p * S:g} m3, or a chamber would vanish inside the stroke")
+
+    def setup(self):
+        self.port_A = self.add_port(HydraulicPort, "port_A")
+        self.port_B = self.add_port(HydraulicPort, "port_B")
+        self.flange = self.add_port(Flange, "flange")
+        self.p_A = self.variable("p_A", "Pa", "pressure in chamber A", start=self._p0[0],
+                                 nominal=1e7, state_select="prefer")
+        self.p_B = self.variable("p_B", "Pa", "pressure in chamber B", start=self._p0[1],
+                                 nominal=1e7, state_select="prefer")
+        self.x = self.variable("x", "m", "rod position from the centre", nominal=1e-3)
+        self.v = self.variable("v", "m/s", "rod velocity", nominal=1e-2)
+        self.F_stop = self.variable("F_stop", "N", "end-stop force on the rod", nominal=1e3)
+        self.q_leak = self.variable("q_leak", "m3/s", "cross-piston leakage A -> B", nominal=1e-6)
+
+    def equations(self):
+        A_p, V_0, E, x, v = self.A_p, self.V_0, self.E, self.x, self.v
+        return [Eq(self.x, self.flange.s),
+                Eq(self.v, self.der(self.x)),
+                Eq(self.port_A.p, self.p_A),
+                Eq(self.port_B.p, self.p_B),
+                Eq(self.q_leak, self.C_leak * (self.p_A - self.p_B)),
+                Eq(self.der(self.p_A), E / (V_0 + A_p * x) * (self.port_A.q - A_p * v - self.q_leak)),
+                Eq(self.der(self.p_B), E / (V_0 - A_p * x) * (self.port_B.q + A_p * v + self.q_leak)),
+                Eq(self.F_stop, stop_force(x, v, -self.S, self.S, self.K_stop, self.D_stop)),
+                Eq(self.flange.f, -((self.p_A - self.p_B) * A_p + self.F_stop))]
+
+
+class ServoValve4Way(Component):
+    """Critically centred (optionally underlapped) 4-way servo valve: second-order spool
+    dynamics and four sharp-edged turbulent lands (thesis section 4.2.2, RIG_SPEC section 3).
+
+    The normalised spool position x_v in [-1, 1] follows the command through
+
+        x_v'' / w_v^2 + 2 D_v x_v' / w_v + x_v = sat(K_v u),   w_v = 2 pi f_v,
+
+    sat clipping to [-1, 1] (full stroke at |u| = 1/K_v volts).  The lands P->A and B->T open for
+    x_v > 0, P->B and A->T for x_v < 0, each with the area A_port max(+-x_v, 0) + A_leak (thesis
+    eq. 4.22; A_leak > 0 models underlap and gives a null leakage P->T at x_v = 0), and each
+    passes the regularised turbulent flow q(A, dp) of the Orifice.  A_port is the area of one
+    fully open land: A_port = 3.3175e-6 m2 passes 11 l/min at 35 bar per land, i.e. 1.1 Q_N at
+    the rated 70 bar valve drop.
+
+    Parameters:
+        A_port [m2]     opening area of one fully open land (> 0)
+        A_leak [m2]     area of every land at x_v = 0 (underlap / leakage, >= 0, default 0)
+        C_d [-]         discharge coefficient (> 0)
+        rho [kg/m3]     oil density (> 0)
+        dp_lam [Pa]     regularisation pressure of the square root (> 0)
+        f_v [Hz]        spool natural frequency (> 0)
+        D_v [-]         spool damping ratio (> 0)
+        K_v [1/V]       spool static gain (normalised command per volt)
+    Variables: x_v [-] normalised spool position (start via x_v0), v_v [1/s] its rate,
+        x_cmd [-] saturated command, q_PA, q_AT, q_PB, q_BT [m3/s] land flows
+    Ports: port_P (supply), port_T (tank), port_A, port_B (hydraulic); u (signal input, V);
+        y (signal output, -: the spool position x_v, the rig's x_spool channel)
+    """
+    A_port = Param(3.3175e-6, "m2", "opening area of one fully open land", min=0.0,
+                   min_inclusive=False)
+    A_leak = Param(0.0, "m2", "land area at the null position (underlap / leakage)", min=0.0)
+    C_d = Param(0.611, "", "discharge coefficient", min=0.0, min_inclusive=False)
+    rho = Param(855.6, "kg/m3", "oil density", min=0.0, min_inclusive=False)
+    dp_lam = Param(1e3, "Pa", "regularisation pressure of the square root", min=0.0,
+                   min_inclusive=False)
+    f_v = Param(75.0, "Hz", "spool natural frequency", min=0.0, min_inclusive=False)
+    D_v = Param(0.8891, "", "spool damping ratio", min=0.0, min_inclusive=False)
+    K_v = Param(1.0, "1/V", "spool static gain")
+
+    def __init__(self, name, x_v0=0.0, **params):
+        self._x_v0 = x_v0
+        super().__init__(name, **params)
+
+    def setup(self):
+        self.port_P = self.add_port(HydraulicPort, "port_P")
+        self.port_T = self.add_port(HydraulicPort, "port_T")
+        self.port_A = self.add_port(HydraulicPort, "port_A")
+        self.port_B = self.add_port(HydraulicPort, "port_B")
+        self.u = self.input("u", "V", "valve command", nominal=1.0)
+        self.y = self.output("y", "", "normalised spool position", nominal=1.0)
+        self.x_v = self.variable("x_v", "", "normalised spool position", start=self._x_v0,
+                                 state_select="prefer")
+        self.v_v = self.variable("v_v", "1/s", "spool rate", nominal=100.0, state_select="prefer")
+        self.x_cmd = self.variable("x_cmd", "", "saturated spool command")
+        self.q_PA, self.q_AT, self.q_PB, self.q_BT = (
+            self.variable(f"q_{k}", "m3/s", f"flow through land {k[0]} -> {k[1]}", nominal=1e-4)
+            for k in ("PA", "AT", "PB", "BT"))
+
+    def equations(self):
+        w = 2 * pi * self.f_v
+        p_P, p_T, p_A, p_B = self.port_P.p, self.port_T.p, self.port_A.p, self.port_B.p
+        A_plus = self.A_port * Max(self.x_v, 0) + self.A_leak    # lands P->A, B->T
+        A_minus = self.A_port * Max(-self.x_v, 0) + self.A_leak  # lands P->B, A->T
+
+        def q(area, dp):
+            return turbulent_flow(self.C_d, area, self.rho, dp, self.dp_lam)
+
+        return [Eq(self.x_cmd, saturate(self.K_v * self.u.v, -1, 1)),
+                Eq(self.der(self.x_v), self.v_v),
+                Eq(self.der(self.v_v) / w**2 + 2 * self.D_v * self.v_v / w + self.x_v, self.x_cmd),
+                Eq(self.y.v, self.x_v),
+                Eq(self.q_PA, q(A_plus, p_P - p_A)),
+                Eq(self.q_BT, q(A_plus, p_B - p_T)),
+                Eq(self.q_PB, q(A_minus, p_P - p_B)),
+                Eq(self.q_AT, q(A_minus, p_A - p_T)),
+                Eq(self.port_P.q, self.q_PA + self.q_PB),
+                Eq(self.port_T.q, -(self.q_AT + self.q_BT)),
+                Eq(self.port_A.q, self.q_AT - self.q_PA),
+                Eq(self.port_B.q, self.q_BT - self.q_PB)]

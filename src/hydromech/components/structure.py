@@ -1,0 +1,238 @@
+"""Flexible structures as modal models (thesis section 4.1).
+
+A structure is given by its finite-element mass and stiffness matrices M, K (any FE model: the
+built-in Euler-Bernoulli beam, or matrices exported from a user's FE package).  ModalStructure
+keeps its first n mass-normalised modes phi_r with angular frequencies w_r,
+
+    eta_r'' + 2 zeta_r w_r eta_r' + w_r^2 eta_r = sum_a phi_r(a) F_a,     x_a = sum_r phi_r(a) eta_r,
+
+and exposes each attachment DOF a as a translational flange (position x_a, force F_a into the
+structure).  The matrices, the number of modes and so the modal frequencies and shapes are
+build-time constants; the damping and a common frequency scale are FMU parameters, so they can
+be fitted to measurements without recompiling.
+"""
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+import scipy.linalg
+import sympy as sp
+from sympy import Add, Eq
+
+from ..core import Component, Flange, ModelError, Param
+from ..core.variables import ParamInfo
+
+
+def beam_element_matrices(l: float, E: float, I: float, rho: float, A: float):
+    """Consistent mass and stiffness matrices (4 x 4) of one Euler-Bernoulli element of length
+    l [m] with DOFs (w_1, theta_1, w_2, theta_2), RIG_SPEC section 3 (thesis eq. 4.1 with its
+    misprint K_e(4,2) = -2l^2 corrected to +2l^2)."""
+    Me = rho * A * l / 420.0 * np.array([[156, 22 * l, 54, -13 * l],
+                                         [22 * l, 4 * l**2, 13 * l, -3 * l**2],
+                                         [54, 13 * l, 156, -22 * l],
+                                         [-13 * l, -3 * l**2, -22 * l, 4 * l**2]])
+    Ke = E * I / l**3 * np.array([[12, 6 * l, -12, 6 * l],
+                                  [6 * l, 4 * l**2, -6 * l, 2 * l**2],
+                                  [-12, -6 * l, 12, -6 * l],
+                                  [6 * l, 2 * l**2, -6 * l, 4 * l**2]])
+    return Me, Ke
+
+
+def cantilever_beam_matrices(L: float, E: float, I: float, rho: float, A: float, n_el: int,
+                             m_tip: float = 0.0):
+    """Assembled M, K [kg, N/m] of a uniform beam of length L [m] in n_el equal cubic
+    elements, clamped at the root (its translation and rotation removed) and free at the tip.
+    DOFs: (w_1, theta_1, ..., w_n, theta_n) for the nodes 1..n_el from root to tip, so the tip
+    translation is DOF 2 n_el - 2.  m_tip [kg] is lumped on the tip translation."""
+    for name, value in (("L", L), ("E", E), ("I", I), ("rho", rho), ("A", A)):
+        if not (np.isfinite(value) and value > 0):
+            raise ModelError(f"beam: {name} = {value!r} must be a finite number > 0")
+    if int(n_el) != n_el or n_el < 1:
+        raise ModelError(f"beam: n_el = {n_el!r} must be a positive whole number of elements")
+    if not (np.isfinite(m_tip) and m_tip >= 0):
+        raise ModelError(f"beam: m_tip = {m_tip!r} kg must be >= 0")
+    n_el = int(n_el)
+    Me, Ke = beam_element_matrices(L / n_el, E, I, rho, A)
+    n = 2 * (n_el + 1)
+    M, K = np.zeros((n, n)), np.zeros((n, n))
+    for e in range(n_el):
+        s = slice(2 * e, 2 * e + 4)
+        M[s, s] += Me
+        K[s, s] += Ke
+    M, K = M[2:, 2:], K[2:, 2:]          # clamped root
+    M[-2, -2] += m_tip
+    return M, K
+
+
+def modal_truncation(M, K, n_modes: int, name: str = "structure"):
+    """(w, Phi): the n_modes lowest angular frequencies w_r [rad/s] and mass-normalised mode
+    shapes (columns of Phi, Phi^T M Phi = I) of the generalized eigenproblem K phi = w^2 M phi.
+    ``name`` is used in error messages."""
+    M = np.asarray(M, dtype=float)
+    K = np.asarray(K, dtype=float)
+    n = M.shape[0] if M.ndim == 2 else -1
+    if M.ndim != 2 or M.shape != (n, n) or K.shape != (n, n):
+        raise ModelError(f"structure '{name}': M {M.shape} and K {K.shape} must be square "
+                         "matrices of the same size")
+    if not (np.all(np.isfinite(M)) and np.all(np.isfinite(K))):
+        raise ModelError(f"structure '{name}': M and K must be finite")
+    for label, X in (("M", M), ("K", K)):
+        if not np.allclose(X, X.T, rtol=1e-10, atol=1e-12 * np.max(np.abs(X))):
+            raise ModelError(f"structure '{name}': {label} must be symmetric")
+    if int(n_modes) != n_modes or not 1 <= n_modes <= n:
+        raise ModelError(f"structure '{name}': n_modes = {n_modes!r} must be a whole number "
+                         f"from 1 to the {n} DOFs of M and K")
+    try:
+        lam, Phi = scipy.linalg.eigh(K, M, subset_by_index=[0, int(n_modes) - 1])
+    except np.linalg.LinAlgError:
+        raise ModelError(f"structure '{name}': M must be positive definite (every DOF needs "
+                         "mass)") from None
+    scale = max(abs(lam[-1]), 1.0)
+    if lam[0] < -1e-8 * scale:
+        raise ModelError(f"structure '{name}': K has a negative eigenvalue "
+                         f"(w^2 = {lam[0]:g}); it must be positive semi-definite")
+    return np.sqrt(np.clip(lam, 0.0, None)), Phi
+
+
+class ModalStructure(Component):
+    """A flexible structure as its first n_modes modes, built from ANY mass and stiffness
+    matrices (modal truncation, thesis section 4.1.2).
+
+    ``ModalStructure(name, M, K, attachments, n_modes, zeta=0.01, per_mode_zeta=False)``:
+    M, K [kg, N/m] symmetric FE matrices (M positive definite, K positive semi-definite; rigid
+    body modes with w = 0 are allowed); attachments: {port name: DOF index} or a sequence of DOF
+    indices (ports then named ``dof_<index>``), the translational DOFs where other components
+    attach.  Each mode is scaled to unit modal mass and signed so that it is positive at the
+    first attachment.  Mode r (1-based) obeys
+
+        eta_r'' + 2 zeta_r (f_scale w_r) eta_r' + (f_scale w_r)^2 eta_r = sum_a phi_r(a) F_a
+
+    and each attachment flange sits at x_a = sum_r phi_r(a) eta_r, F_a being the force into
+    the structure through it.  The build-time constants are kept as ``omega`` [rad/s],
+    ``Phi`` (all DOFs x n_modes) and ``attachments``.
+
+    Parameters:
+        zeta [-]        modal damping ratio of every mode (>= 0); with ``per_mode_zeta=True``
+                        it is replaced by zeta_1 ... zeta_n, one per mode (each defaults to
+                        zeta, and can be given as a keyword like any parameter)
+        f_scale [-]     factor on every modal frequency (> 0; 1 = the FE model's own)
+    Variables: eta_r [m kg^(1/2), unitless in the FMU] modal coordinate, deta_r its rate,
+        r = 1 .. n_modes
+    Ports: one translational flange per attachment
+    """
+    zeta = Param(0.01, "", "modal damping ratio of every mode", min=0.0)
+    f_scale = Param(1.0, "", "factor on every modal frequency", min=0.0, min_inclusive=False)
+
+    def __init__(self, name, M, K, attachments, n_modes, per_mode_zeta=False, **params):
+        self.omega, Phi = modal_truncation(M, K, n_modes, name)
+        n = Phi.shape[0]
+        if isinstance(attachments, Mapping):
+            att = dict(attachments)
+        else:
+            att = {f"dof_{int(d)}": d for d in attachments}
+        if not att:
+            raise ModelError(f"structure '{name}': give at least one attachment DOF")
+        for port_name, dof in att.items():
+            if int(dof) != dof or not 0 <= dof < n:
+                raise ModelError(f"structure '{name}': attachment {port_name} at DOF {dof!r} "
+                                 f"is not one of the DOFs 0..{n - 1}")
+        self.attachments = {k: int(d) for k, d in att.items()}
+        first = next(iter(self.attachments.values()))
+        signs = np.where(Phi[first] < 0, -1.0, 1.0)
+        self.Phi = Phi * signs
+        self.n_modes = int(n_modes)
+        self._per_mode = bool(per_mode_zeta)
+        self._zeta_values = {}
+        if self._per_mode:
+            for r in range(1, self.n_modes + 1):
+                if f"zeta_{r}" in params:
+                    self._zeta_values[r] = params.pop(f"zeta_{r}")
+        super().__init__(name, **params)
+
+    @property
+    def frequencies(self) -> np.ndarray:
+        """Modal frequencies [Hz] of the FE model (f_scale = 1)."""
+        return self.omega / (2 * np.pi)
+
+    def setup(self):
+        self.flanges = {k: self.add_port(Flange, k) for k in self.attachments}
+        for port_name, flange in self.flanges.items():
+            if not hasattr(self, port_name):
+                setattr(self, port_name, flange)
+        # unit m kg^(1/2), which FMI's integer unit exponents cannot spell: left unitless
+        self.eta = [self.variable(f"eta_{r}", "", f"modal coordinate of mode {r} [m kg^(1/2)]",
+                                  nominal=1e-3, state_select="prefer")
+                    for r in range(1, self.n_modes + 1)]
+        self.deta = [self.variable(f"deta_{r}", "", f"rate of mode {r} [m kg^(1/2)/s]",
+                                   nominal=1e-2, state_select="prefer")
+                     for r in range(1, self.n_modes + 1)]
+        if self._per_mode:
+            common = self.params.pop("zeta")
+            self.zetas = []
+            for r in range(1, self.n_modes + 1):
+                info = ParamInfo(sp.Symbol(f"{self.name}.zeta_{r}", real=True), common.value,
+                                 "", f"modal damping ratio of mode {r}", 0.0, None,
+                                 owner=self.name)
+                value = self._zeta_values.get(r, common.value)
+                info.check(value)
+                info.value = float(value)
+                self.params[f"zeta_{r}"] = info
+                setattr(self, f"zeta_{r}", info.symbol)
+                self.zetas.append(info.symbol)
+        else:
+            self.zetas = [self.zeta] * self.n_modes
+
+    def equations(self):
+        eqs = []
+        for k, flange in self.flanges.items():
+            a = self.attachments[k]
+            eqs.append(Eq(flange.s, Add(*[float(self.Phi[a, r]) * self.eta[r]
+                                          for r in range(self.n_modes)])))
+        for r in range(self.n_modes):
+            w = self.f_scale * float(self.omega[r])
+            force = Add(*[float(self.Phi[self.attachments[k], r]) * flange.f
+                          for k, flange in self.flanges.items()])
+            eqs += [Eq(self.der(self.eta[r]), self.deta[r]),
+                    Eq(self.der(self.deta[r]),
+                       force - 2 * self.zetas[r] * w * self.deta[r] - w**2 * self.eta[r])]
+        return eqs
+
+
+class EulerBernoulliBeam(ModalStructure):
+    """Uniform cantilever beam, clamped at the root and free at the tip, as n_el cubic
+    Euler-Bernoulli elements with consistent mass (RIG_SPEC section 3, thesis section 4.1) and
+    modal truncation to n_modes modes (a ModalStructure).  Geometry and material change the
+    matrices, so they are constructor arguments (build-time constants):
+
+        L [m] length, E_b [Pa] Young's modulus, I [m4] second moment of area,
+        rho_b [kg/m3] density, A_b [m2] cross-section, n_el elements, n_modes modes kept,
+        m_tip [kg] mass lumped on the tip translation (an interface structure, or the actuator's
+        moving mass for a rigid interface)
+
+    Defaults are the thesis' nominal beam (L = 3.0 m, 60 elements, 4 modes).  The FE matrices
+    are kept as ``M``, ``K`` (root DOFs removed; the tip translation is DOF ``tip_dof``).
+
+    A body rigidly fixed to the tip can be lumped into m_tip before the modal analysis (as
+    RIG_SPEC does for the rigid interface) or connected as a Mass to ``tip`` after it; the
+    latter uses the unloaded modes as a Ritz basis, which for 21 kg on the nominal beam puts
+    the first mode 0.01 % and the fourth 2 % above the lumped model's.
+
+    Parameters: zeta [-] modal damping of every mode, f_scale [-] factor on every frequency
+        (see ModalStructure)
+    Ports: tip (translational: tip deflection [m], force into the beam [N])
+    """
+
+    def __init__(self, name, L=3.0, E_b=210e9, I=2.8658e-6, rho_b=7456.14, A_b=0.0019,
+                 n_el=60, n_modes=4, m_tip=0.0, per_mode_zeta=False, **params):
+        self.M, self.K = cantilever_beam_matrices(L, E_b, I, rho_b, A_b, n_el, m_tip)
+        self.tip_dof = self.M.shape[0] - 2
+        self.geometry = dict(L=L, E_b=E_b, I=I, rho_b=rho_b, A_b=A_b, n_el=n_el, m_tip=m_tip)
+        super().__init__(name, self.M, self.K, {"tip": self.tip_dof}, n_modes,
+                         per_mode_zeta=per_mode_zeta, **params)
+
+    def static_tip_stiffness(self) -> float:
+        """Force per tip deflection [N/m] of the full FE model under a static tip force."""
+        e = np.zeros(self.K.shape[0])
+        e[self.tip_dof] = 1.0
+        return 1.0 / np.linalg.solve(self.K, e)[self.tip_dof]
