@@ -96,3 +96,63 @@ def test_coulomb_friction_mass_sticks_and_slips_at_the_right_force(export):
     # the forward slip ends with the force already below -F_c: it slips backwards at once
     assert F0 * np.sin(w * t_stop) < -F_c
     assert np.all(v[(t > t_stop + 3e-3) & (t < t_stop + 0.02)] < -1e-4)
+
+
+def test_nested_discontinuities_saturate_a_sine(export):
+    # Max(-1, Min(1, 3 u)): the inner Min stays frozen inside the outer indicator
+    from sympy import Eq, Max, Min
+    from hydromech import Component, System
+    from hydromech.components import signal as sg
+
+    class Clip(Component):
+        def setup(self):
+            self.u = self.input("u")
+            self.y = self.output("y")
+
+        def equations(self):
+            return [Eq(self.y.v, Max(-1, Min(1, 3 * self.u.v)))]
+    s = System("clip")
+    src = s.add(sg.Sine("src", f=2.0))
+    c = s.add(Clip("c"))
+    s.connect(src.y, c.u)
+    s.add_output("y", c.y.v)
+    res = hydromech.simulate(export(s), stop_time=1.0, output=["y"], output_interval=1e-3)
+    expected = np.clip(3 * np.sin(2 * np.pi * 2.0 * res["time"]), -1, 1)
+    np.testing.assert_allclose(res["y"], expected, atol=1e-9)
+
+
+def test_prescribed_cosine_profile_pushes_a_mass_with_m_times_its_curvature(export):
+    # index reduction differentiates the table twice: the force is m F''(t), not 0
+    from hydromech import System
+    from hydromech.components import signal as sg
+    from hydromech.components import translational as tr
+    s = System("prescribed")
+    prof = s.add(sg.FatigueProfile("prof", loads=[0.0, 1e-3, -1e-3, 0.0], t_step=0.25))
+    src = s.add(tr.PositionSource("src", exact=True))
+    lc = s.add(tr.ForceSensor("lc"))
+    m = s.add(tr.Mass("m", m=4.0))
+    s.connect(prof.y, src.s_ref)
+    s.connect(src.flange, lc.flange_a)
+    s.connect(lc.flange_b, m.flange)
+    s.add_output("F", lc.y.v, unit="N")
+    res = hydromech.simulate(export(s), stop_time=0.7, output=["F"], output_interval=1e-3)
+    t = res["time"]
+    i = np.minimum((t / 0.25).astype(int), 2)
+    y0, y1 = np.array([0.0, 1e-3, -1e-3, 0.0])[i], np.array([0.0, 1e-3, -1e-3, 0.0])[i + 1]
+    curvature = (y1 - y0) / 2 * (np.pi / 0.25) ** 2 * np.cos(np.pi * (t / 0.25 - i))
+    np.testing.assert_allclose(res["F"], 4.0 * curvature, atol=1e-6)
+
+
+def test_a_linear_table_cannot_be_differentiated_twice():
+    import pytest
+    from hydromech import ModelError, System
+    from hydromech.components import signal as sg
+    from hydromech.components import translational as tr
+    s = System("prescribed")
+    tab = s.add(sg.TablePlayback("tab", times=[0, 1, 2], values=[0, 1e-3, 0]))
+    src = s.add(tr.PositionSource("src", exact=True))
+    m = s.add(tr.Mass("m"))
+    s.connect(tab.y, src.s_ref)
+    s.connect(src.flange, m.flange)
+    with pytest.raises(ModelError, match="differentiated twice"):
+        s.compile()

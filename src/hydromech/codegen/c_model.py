@@ -17,6 +17,8 @@ import sympy as sp
 
 from ..compiler.events import is_mode, mode_index
 from ..compiler.model import CompiledModel
+from ..core.errors import ModelError
+from ..core.functions import TableDerivative, table_data
 from ..core.variables import ParamInfo, VarInfo, der, time
 from ..fmu_export.model_info import ModelInfo, ScalarVariable
 from .printer import ModelPrinter
@@ -115,6 +117,18 @@ class _Emitter:
             self.lines.append(f"{indent}{'const double ' if declare else ''}{tgt} = {self.c(e)};")
 
 
+def _partial(expr, s):
+    """d expr / d s for the Jacobian.  The slope of a linear or hold table is piecewise
+    constant, so its own derivative is zero almost everywhere (exact between the points)."""
+    try:
+        return sp.diff(expr, s)
+    except ModelError:
+        frozen = {f: sp.Dummy() for f in expr.atoms(TableDerivative)
+                  if table_data(int(f.args[0]))[2] != "cosine"}
+        back = {d: f for f, d in frozen.items()}
+        return sp.diff(expr.xreplace(frozen), s).xreplace(back)
+
+
 def _levels(model, known):
     """Block index -> level such that a block depends only on blocks of lower level."""
     level = {s: 0 for s in known}
@@ -143,7 +157,7 @@ def _newton_block(em: _Emitter, b, lay, model, k):
     pairs = [(f"F[{i}]", r) for i, r in enumerate(b.residuals)]
     for i, r in enumerate(b.residuals):
         for j, v in enumerate(b.unknowns):
-            pairs.append((f"J[{i * n + j}]", sp.diff(r, v)))
+            pairs.append((f"J[{i * n + j}]", _partial(r, v)))
     em.assign(pairs, indent="            ")
     L.append(f"            if (hm_lu_factor({n}, J, piv)) {{")
     L.append(f'                snprintf(ctx->msg, sizeof ctx->msg, "t = %g: singular Jacobian solving '
@@ -232,14 +246,14 @@ def _jacobian(model, lay, names, levels):
             if s in own:
                 continue
             if s is time:
-                p = sp.diff(expr, time)
+                p = _partial(expr, time)
                 if p != 0:
                     out[tcol] = out.get(tcol, 0) + p
                 continue
             ds = D.get(s)
             if not ds:
                 continue
-            p = sp.diff(expr, s)
+            p = _partial(expr, s)
             if p == 0:
                 continue
             for c, dv in ds.items():
@@ -299,7 +313,7 @@ def _jacobian(model, lay, names, levels):
             em.lines.append(f"    {{ /* implicit function theorem for block {i} */")
             em.lines.append(f"        double *A = ctx->work, *B = ctx->work + {n * n}; "
                             "int *piv = ctx->iwork;")
-            p2 = [(f"A[{a * n + j}]", sp.diff(r, v)) for a, r in enumerate(b.residuals)
+            p2 = [(f"A[{a * n + j}]", _partial(r, v)) for a, r in enumerate(b.residuals)
                   for j, v in enumerate(b.unknowns)]
             p2 += [(f"B[{ci * n + a}]", -rows[a].get(c, 0)) for ci, c in enumerate(cols)
                    for a in range(n)]
@@ -458,9 +472,9 @@ def _render(model, lay, info, eval_body, z_body, jac_body, max_work) -> str:
         "        }",
         "    return HM_OK;",
         "}", "",
-        "void hm_event_indicators(hm_ctx *ctx, double t, const double *r, double *z)",
+        "void hm_event_indicators(hm_ctx *ctx, double t, const double *r, const int *modes, double *z)",
         "{",
-        "    (void)ctx; (void)t; (void)r; (void)z;",
+        "    (void)ctx; (void)t; (void)r; (void)modes; (void)z;",
         *z_body,
         "}", "",
         "int hm_jacobian(hm_ctx *ctx, double t, const double *r, const int *modes, double *J)",

@@ -37,8 +37,9 @@ class ModelPrinter(C99CodePrinter):
     def _print_Table(self, expr):
         return f"hm_table_{int(expr.args[0])}({self._print(expr.args[1])})"
 
-    def _print_TableSlope(self, expr):
-        return f"hm_table_slope_{int(expr.args[0])}({self._print(expr.args[1])})"
+    def _print_TableDerivative(self, expr):
+        k, n, x = expr.args
+        return f"hm_table_d_{int(k)}({int(n)}, {self._print(x)})"
 
     def doprint_expr(self, expr) -> str:
         return self.doprint(sp.sympify(expr))

@@ -13,6 +13,7 @@ import sympy as sp
 from .errors import ModelError
 
 _TABLES: list[tuple[np.ndarray, np.ndarray, str]] = []
+_NAMES: list[str] = []
 KINDS = ("linear", "cosine", "hold")
 
 
@@ -37,6 +38,7 @@ def table(xs, ys, x, kind: str = "linear", name: str = "table") -> sp.Expr:
         raise ModelError(f"{name}: table x values must be strictly increasing "
                          f"(x[{i}] = {xs[i]:g}, x[{i + 1}] = {xs[i + 1]:g})")
     _TABLES.append((xs, ys, kind))
+    _NAMES.append(name)
     return Table(sp.Integer(len(_TABLES) - 1), x)
 
 
@@ -45,8 +47,9 @@ def table_data(k: int):
     return _TABLES[int(k)]
 
 
-def evaluate_table(k: int, x, derivative: bool = False):
-    """Numerical value (or slope) of table k at x, the same law the generated C uses."""
+def evaluate_table(k: int, x, derivative: int = 0):
+    """Numerical value (derivative=0) or derivative of order ``derivative`` of table k at x,
+    the same law the generated C uses."""
     xs, ys, kind = _TABLES[int(k)]
     x = np.asarray(x, dtype=float)
     if xs.size == 1:
@@ -59,7 +62,9 @@ def evaluate_table(k: int, x, derivative: bool = False):
         return np.where(inside, (y1 - y0) / (x1 - x0), 0.0) if derivative else y0 + (y1 - y0) * s
     if kind == "cosine":
         if derivative:
-            return np.where(inside, (y1 - y0) / 2 * np.pi / (x1 - x0) * np.sin(np.pi * s), 0.0)
+            n = int(derivative)
+            return np.where(inside, -(y1 - y0) / 2 * (np.pi / (x1 - x0)) ** n
+                            * np.cos(np.pi * s + n * np.pi / 2), 0.0)
         return (y1 + y0) / 2 - (y1 - y0) / 2 * np.cos(np.pi * s)
     if derivative:
         return np.zeros_like(x)
@@ -74,14 +79,28 @@ class Table(sp.Function):
     def fdiff(self, argindex=2):
         if argindex != 2:
             return sp.Integer(0)
-        return TableSlope(*self.args)
+        return TableDerivative(self.args[0], sp.Integer(1), self.args[1])
 
 
-class TableSlope(sp.Function):
-    """TableSlope(k, x): d Table(k, x) / dx.  Its own derivative is taken as zero (it is only
-    ever needed by a second differentiation, which index reduction never applies to tables)."""
-    nargs = 2
+class TableDerivative(sp.Function):
+    """TableDerivative(k, n, x): the n-th derivative of Table(k, x) in x.  Within a segment the
+    'cosine' table is a half cosine, so every order exists; a 'linear' or 'hold' table has a
+    first derivative only (its second is a train of impulses), so asking for more, as index
+    reduction does when a table prescribes a position with inertia attached, is an error
+    rather than a silent zero."""
+    nargs = 3
     is_real = True
 
-    def fdiff(self, argindex=2):
-        return sp.Integer(0)
+    def fdiff(self, argindex=3):
+        if argindex != 3:
+            return sp.Integer(0)
+        k, n = int(self.args[0]), int(self.args[1])
+        kind = table_data(k)[2]
+        if kind != "cosine":
+            raise ModelError(f"{_NAMES[k]}: a '{kind}' table cannot be differentiated "
+                             f"{'twice' if n == 1 else f'{n + 1} times'}, as index reduction "
+                             "needs here (e.g. for the acceleration of a position it prescribes "
+                             "with inertia attached); its second derivative is a train of "
+                             "impulses. Use kind='cosine' or drive the position through a "
+                             "filter (PositionSource with exact=False)")
+        return TableDerivative(self.args[0], sp.Integer(n + 1), self.args[2])

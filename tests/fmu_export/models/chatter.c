@@ -34,8 +34,9 @@ int hm_eval(hm_ctx *ctx, double t, double *r, const int *modes)
     return HM_OK;
 }
 
-void hm_event_indicators(hm_ctx *ctx, double t, const double *r, double *z)
+void hm_event_indicators(hm_ctx *ctx, double t, const double *r, const int *modes, double *z)
 {
+    (void)modes;
     (void)ctx; (void)t;
     z[0] = -r[DER_X];   /* der(x) = mode: the indicator is minus the mode */
 }

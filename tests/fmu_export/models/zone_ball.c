@@ -43,8 +43,9 @@ int hm_eval(hm_ctx *ctx, double t, double *r, const int *modes)
     return HM_OK;
 }
 
-void hm_event_indicators(hm_ctx *ctx, double t, const double *r, double *z)
+void hm_event_indicators(hm_ctx *ctx, double t, const double *r, const int *modes, double *z)
 {
+    (void)modes;
     (void)ctx; (void)t;
     z[0] = r[H] - r[H_ZONE];
 }

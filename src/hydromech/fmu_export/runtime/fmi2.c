@@ -798,7 +798,7 @@ fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean noSetFMUStat
     /* A safety net for integrators without root finding: an indicator that disagrees with its
      * mode at the end of a step asks for an event there. */
     if (hm_n_events > 0) {
-        hm_event_indicators(&inst->ctx, inst->time, inst->r, inst->z);
+        hm_event_indicators(&inst->ctx, inst->time, inst->r, inst->modes, inst->z);
         if (hm_mode_mismatch(inst, inst->z) >= 0) *enterEventMode = fmi2True;
     }
     return fmi2OK;
@@ -862,7 +862,7 @@ fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real eventIndicators[], s
     if (ni == 0) return fmi2OK;
     if (null_arg(inst, fname, "eventIndicators", eventIndicators)) return fmi2Error;
     if ((status = refresh(inst, fname)) > fmi2Warning) return status;
-    hm_event_indicators(&inst->ctx, inst->time, inst->r, eventIndicators);
+    hm_event_indicators(&inst->ctx, inst->time, inst->r, inst->modes, eventIndicators);
     return fmi2OK;
 }
 

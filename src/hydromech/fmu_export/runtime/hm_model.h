@@ -67,8 +67,10 @@ extern const double hm_param_max[];
  * (an implicit block whose Newton iteration did not converge, a non-finite result). */
 int  hm_eval(hm_ctx *ctx, double t, double *r, const int *modes);
 
-/* Event indicators z[hm_n_events] at the current r[] (call after hm_eval). */
-void hm_event_indicators(hm_ctx *ctx, double t, const double *r, double *z);
+/* Event indicators z[hm_n_events] at the current r[] (call after hm_eval), with the same frozen
+ * modes: a discontinuity nested inside an indicator stays frozen, so z is continuous between
+ * events. */
+void hm_event_indicators(hm_ctx *ctx, double t, const double *r, const int *modes, double *z);
 
 /* Analytic Jacobian at the current r[] (call after hm_eval), row-major, dense:
  * (hm_n_states + hm_n_outputs) rows = derivatives then outputs;

@@ -167,7 +167,7 @@ int hm_update_modes(hm_instance *inst, double t, int *changed)
     *changed = 0;
     if (hm_evaluate(inst, t, 1) != HM_OK) return HM_FAIL;
     for (iter = 0; iter < HM_MAX_MODE_ITERATIONS; iter++) {
-        hm_event_indicators(&inst->ctx, t, inst->r, inst->z);
+        hm_event_indicators(&inst->ctx, t, inst->r, inst->modes, inst->z);
         flipped = 0;
         for (i = 0; i < hm_n_events; i++) {
             int m;

@@ -259,7 +259,7 @@ static int indicators_at(hm_instance *inst, double t0, double h, double t, doubl
     interpolate(&inst->sol, hm_n_states, t0, h, t, inst->sol.ytmp);
     put_state(inst, inst->sol.ytmp);
     if (hm_evaluate(inst, t, 0) != HM_OK) return HM_FAIL;
-    hm_event_indicators(&inst->ctx, t, inst->r, z);
+    hm_event_indicators(&inst->ctx, t, inst->r, inst->modes, z);
     return HM_OK;
 }
 
@@ -343,7 +343,7 @@ int hm_solver_integrate(hm_instance *inst, double t_end)
     /* The start point: inputs or tunable parameters may have changed since the last step, which
      * may flip indicators - an event at the communication point. */
     if (hm_evaluate(inst, t, 1) != HM_OK) return HM_FAIL;
-    hm_event_indicators(&inst->ctx, t, inst->r, inst->z);
+    hm_event_indicators(&inst->ctx, t, inst->r, inst->modes, inst->z);
     if (nz > 0 && hm_mode_mismatch(inst, inst->z) >= 0) {
         if (hm_update_modes(inst, t, &changed) != HM_OK) return HM_FAIL;
         if (changed) inst->stats.events++;
@@ -359,7 +359,7 @@ int hm_solver_integrate(hm_instance *inst, double t_end)
         s->y0[i] = inst->r[hm_states[i]];
         s->f0[i] = inst->r[hm_ders[i]];
     }
-    if (nz > 0) hm_event_indicators(&inst->ctx, t, inst->r, s->zlo);
+    if (nz > 0) hm_event_indicators(&inst->ctx, t, inst->r, inst->modes, s->zlo);
     if (jacobian(inst, t) != HM_OK) return fail_at(inst, t, inst->err);
     need_jac = 0;
     h = s->h;
@@ -407,7 +407,7 @@ int hm_solver_integrate(hm_instance *inst, double t_end)
                 steps++;
                 inst->stats.steps++;
                 rejects = 0;
-                if (nz > 0) hm_event_indicators(&inst->ctx, t1, inst->r, s->zhi);
+                if (nz > 0) hm_event_indicators(&inst->ctx, t1, inst->r, inst->modes, s->zhi);
                 if (nz > 0 && changed_any(inst, s->zhi)) {
                     if (++events > MAX_EVENTS) {
                         snprintf(tmp, sizeof tmp, "more than %ld events between t = %.17g s and "
@@ -429,7 +429,7 @@ int hm_solver_integrate(hm_instance *inst, double t_end)
                         s->y0[i] = inst->r[hm_states[i]];
                         s->f0[i] = inst->r[hm_ders[i]];
                     }
-                    hm_event_indicators(&inst->ctx, t, inst->r, s->zlo);
+                    hm_event_indicators(&inst->ctx, t, inst->r, inst->modes, s->zlo);
                     need_jac = 1;
                     h = EVENT_SHRINK * h;
                     h_carry = h;
