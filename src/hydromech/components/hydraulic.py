@@ -214,17 +214,55 @@ class DoubleActingCylinder(Component):
         self.F_stop = self.variable("F_stop", "N", "end-stop force on the rod", nominal=1e3)
         self.q_leak = self.variable("q_leak", "m3/s", "cross-piston leakage A -> B", nominal=1e-6)
 
+    def bulk_modulus(self, p):
+        """Bulk modulus [Pa] of the oil in a chamber at gauge pressure p [Pa]: constant E."""
+        return self.E
+
     def equations(self):
-        A_p, V_0, E, x, v = self.A_p, self.V_0, self.E, self.x, self.v
+        A_p, V_0, x, v = self.A_p, self.V_0, self.x, self.v
         return [Eq(self.x, self.flange.s),
                 Eq(self.v, self.der(self.x)),
                 Eq(self.port_A.p, self.p_A),
                 Eq(self.port_B.p, self.p_B),
                 Eq(self.q_leak, self.C_leak * (self.p_A - self.p_B)),
-                Eq(self.der(self.p_A), E / (V_0 + A_p * x) * (self.port_A.q - A_p * v - self.q_leak)),
-                Eq(self.der(self.p_B), E / (V_0 - A_p * x) * (self.port_B.q + A_p * v + self.q_leak)),
+                Eq(self.der(self.p_A), self.bulk_modulus(self.p_A) / (V_0 + A_p * x)
+                   * (self.port_A.q - A_p * v - self.q_leak)),
+                Eq(self.der(self.p_B), self.bulk_modulus(self.p_B) / (V_0 - A_p * x)
+                   * (self.port_B.q + A_p * v + self.q_leak)),
                 Eq(self.F_stop, stop_force(x, v, -self.S, self.S, self.K_stop, self.D_stop)),
                 Eq(self.flange.f, -((self.p_A - self.p_B) * A_p + self.F_stop))]
+
+
+class EntrainedAirCylinder(DoubleActingCylinder):
+    """DoubleActingCylinder whose oil carries undissolved air: the chamber stiffness drops at
+    low pressure.  With air volume fraction alpha at atmospheric pressure p_atm, polytropic
+    index n and absolute pressure P = p + p_atm, the effective bulk modulus is
+
+        E_eff = E (1 + a) / (1 + a E / (n P)),   a = alpha (p_atm / P)^(1/n)
+
+    (the air-oil mixture law of Simscape's isothermal liquid with entrained air and of
+    Merritt's hydraulic control systems); alpha = 0 gives E.  P is floored at p_min so a
+    chamber drawn towards vacuum keeps a finite stiffness.
+
+    Parameters (besides those of DoubleActingCylinder):
+        air_fraction [-]   alpha, air volume per mixture volume at p_atm (>= 0, < 1)
+        n_poly [-]         polytropic index of the air (1 isothermal, 1.4 adiabatic)
+        p_atm [Pa]         atmospheric pressure (> 0)
+        p_min [Pa]         absolute pressure floor of the law (> 0)
+    Ports: port_A, port_B, flange
+    """
+    air_fraction = Param(0.0, "", "entrained air volume fraction at atmospheric pressure",
+                         min=0.0, max=1.0, max_inclusive=False)
+    n_poly = Param(1.0, "", "polytropic index of the air", min=1.0, max=1.4)
+    p_atm = Param(1.01325e5, "Pa", "atmospheric pressure", min=0.0, min_inclusive=False)
+    p_min = Param(1e3, "Pa", "absolute pressure floor of the air law", min=0.0,
+                  min_inclusive=False)
+
+    def bulk_modulus(self, p):
+        """E_eff [Pa] at gauge pressure p [Pa] (see the class docstring)."""
+        P = Max(p + self.p_atm, self.p_min)
+        a = self.air_fraction * (self.p_atm / P) ** (1 / self.n_poly)
+        return self.E * (1 + a) / (1 + a * self.E / (self.n_poly * P))
 
 
 class ServoValve4Way(Component):

@@ -270,6 +270,42 @@ class AsymmetricStribeckFriction(_SlidingFriction):
                          (v / self.v_th * neg(self.v_th), True))
 
 
+class CoulombFriction(TwoFlange):
+    """Coulomb plus viscous friction between flange_a (housing) and flange_b (sliding part),
+    with its own Coulomb level in each direction and a linear region around v = 0:
+
+        f = F_v v + F_c_pos   for v >= v_th,       f = F_v v - F_c_neg   for v <= -v_th,
+        f = v / v_th f(+-v_th) inside,
+
+    v = d(s_rel)/dt.  With F_c_pos = F_c_neg it is the symmetric law (the default values).
+    The diagnosis inserts it when a model lacks friction: the parameters are exactly those a
+    recording can pin down.
+
+    Parameters: F_c_pos, F_c_neg [N] Coulomb friction for positive / negative sliding (>= 0),
+        F_v [N s/m] viscous coefficient (>= 0), v_th [m/s] linear region (> 0)
+    Variables: v_rel [m/s], f [N], s_rel [m]
+    Ports: flange_a (housing), flange_b (sliding part)
+    """
+    F_c_pos = Param(100.0, "N", "Coulomb friction, positive sliding", min=0.0)
+    F_c_neg = Param(100.0, "N", "Coulomb friction, negative sliding", min=0.0)
+    F_v = Param(0.0, "N s/m", "viscous friction coefficient", min=0.0)
+    v_th = Param(1e-4, "m/s", "velocity threshold of the linear region", min=0.0,
+                 min_inclusive=False)
+
+    def setup(self):
+        super().setup()
+        self.v_rel = self.variable("v_rel", "m/s", "sliding speed flange_b - flange_a",
+                                   nominal=1e-2)
+
+    def equations(self):
+        v, th = self.v_rel, self.v_th
+        up, down = self.F_v * th + self.F_c_pos, self.F_v * th + self.F_c_neg
+        law = Piecewise((self.F_v * v + self.F_c_pos, v >= th),
+                        (self.F_v * v - self.F_c_neg, v <= -th),
+                        (v / th * up, v >= 0), (v / th * down, True))
+        return super().equations() + [Eq(self.v_rel, self.der(self.s_rel)), Eq(self.f, law)]
+
+
 class Play(TwoFlange):
     """Play (backlash) with stiff, damped contact: the thesis' interface-structure hard stop
     (section 4.1.3, eq. 4.10; RIG_SPEC section 3).  Total free travel g, i.e. a gap of g/2 on
@@ -324,6 +360,37 @@ def stop_force(s, v, s_min, s_max, K, D):
     return Piecewise((-K * (s - s_max) - D * v, s > s_max),
                      (-K * (s - s_min) - D * v, s < s_min),
                      (0, True))
+
+
+class Resonator(Component):
+    """A single structural mode hung on a flange: modal mass m on a spring-damper tuned to
+    frequency f [Hz] with damping ratio zeta (an unmodelled mode of a test article or fixture,
+    as seen from the attachment point).
+
+        m x'' = c (s - x) + d (s' - x'),   c = m (2 pi f)^2,   d = 2 zeta m (2 pi f)
+
+    with s = flange.s; the flange carries the spring-damper force.
+
+    Parameters: m [kg] modal mass (> 0), f [Hz] natural frequency (> 0), zeta [-] damping ratio
+    Variables: x [m], v [m/s] position and velocity of the modal mass
+    Ports: flange
+    """
+    m = Param(1.0, "kg", "modal mass", min=0.0, min_inclusive=False)
+    f = Param(50.0, "Hz", "natural frequency", min=0.0, min_inclusive=False)
+    zeta = Param(0.02, "", "damping ratio", min=0.0)
+
+    def setup(self):
+        self.flange = self.add_port(Flange, "flange")
+        self.x = self.variable("x", "m", "position of the modal mass", nominal=1e-3)
+        self.v = self.variable("v", "m/s", "velocity of the modal mass", nominal=1e-2)
+
+    def equations(self):
+        w = 2 * pi * self.f
+        s, ds = self.flange.s, self.der(self.flange.s)
+        force = self.m * w**2 * (s - self.x) + 2 * self.zeta * self.m * w * (ds - self.v)
+        return [Eq(self.der(self.x), self.v),
+                Eq(self.m * self.der(self.v), force),
+                Eq(self.flange.f, force)]
 
 
 class HardStop(Component):

@@ -107,6 +107,90 @@ class System:
                                  "incompatible domains")
             self.connections.append((first, other))
 
+    # ---- editing (used by the diagnosis to add physics to a model) --------------------------
+    def copy(self, name: str | None = None) -> "System":
+        """An independent deep copy (components included), optionally renamed."""
+        import copy as _copy
+        out = _copy.deepcopy(self)
+        if name is not None:
+            out._check_name(name)
+            out.name = name
+        return out
+
+    def connections_of(self, connector) -> list:
+        """Connectors directly connected to ``connector``."""
+        c = self._resolve(connector)
+        return [b if a is c else a for a, b in self.connections if c in (a, b)]
+
+    def disconnect(self, a, b) -> None:
+        """Remove the connection between connectors ``a`` and ``b``."""
+        a, b = self._resolve(a), self._resolve(b)
+        before = len(self.connections)
+        self.connections = [(x, y) for x, y in self.connections
+                            if {x, y} != {a, b}]
+        if len(self.connections) == before:
+            raise ModelError(f"system '{self.name}': {a.full_name} and {b.full_name} are not "
+                             "connected")
+
+    def insert(self, component: Component, a, b, port_a: str = "flange_a",
+               port_b: str = "flange_b") -> Component:
+        """Put ``component`` into the connection a--b: a--component.port_a, component.port_b--b."""
+        a, b = self._resolve(a), self._resolve(b)
+        self.disconnect(a, b)
+        if self.components.get(component.name) is not component:
+            self.add(component)
+        self.connect(a, component.ports[port_a])
+        self.connect(component.ports[port_b], b)
+        return component
+
+    def remove(self, name: str) -> None:
+        """Remove component ``name``; it must no longer be connected or used by an output."""
+        comp = self[name]
+        ports = set(comp.ports.values())
+        if any(a in ports or b in ports for a, b in self.connections):
+            raise ModelError(f"system '{self.name}': component '{name}' is still connected")
+        del self.components[name]
+
+    def replace(self, name: str, component: Component) -> Component:
+        """Swap component ``name`` for ``component``, which must have ports of the same names
+        (e.g. a cylinder for one with entrained air); its connections are kept."""
+        old = self[name]
+        missing = set(old.ports) - set(component.ports)
+        if missing:
+            raise ModelError(f"system '{self.name}': cannot replace '{name}' by a "
+                             f"{type(component).__name__}: it lacks port(s) {', '.join(sorted(missing))}")
+        if component.name != name and component.name in self.components:
+            raise ModelError(f"system '{self.name}': a component '{component.name}' exists")
+        swap = {p: component.ports[k] for k, p in old.ports.items()}
+        self.connections = [(swap.get(a, a), swap.get(b, b)) for a, b in self.connections]
+        del self.components[name]
+        self.components[component.name] = component
+        subs = {}
+        for k, p in old.ports.items():
+            for x, y in zip(p.across_symbols() + p.through_symbols(),
+                            component.ports[k].across_symbols() + component.ports[k].through_symbols()):
+                subs[x] = y
+        for key, (info, expr) in list(self.outputs.items()):
+            self.outputs[key] = (info, expr.xreplace(subs))
+        return component
+
+    def drive_input(self, name: str, source) -> None:
+        """Replace top-level input ``name`` by the signal output ``source`` (e.g. a recorded
+        signal played back), keeping everything the input drove."""
+        if name not in self.inputs:
+            raise ModelError(f"system '{self.name}' has no input '{name}'; it has "
+                             f"{', '.join(self.inputs) or 'none'}")
+        port = self.inputs.pop(name)
+        src = self._resolve(source)
+        self.connections = [(src if a is port else a, src if b is port else b)
+                            for a, b in self.connections]
+        for key, (info, expr) in list(self.outputs.items()):
+            self.outputs[key] = (info, expr.xreplace({port.v: src.v}))
+
+    def _check_name(self, name):
+        if not isinstance(name, str) or not _NAME.match(name):
+            raise ModelError(f"system name {name!r} must be an identifier (letters, digits, _)")
+
     # ---- pipeline -----------------------------------------------------------------------
     def compile(self, **options):
         """Run the compiler: returns the flat index-1 model (hydromech.compiler.CompiledModel)."""

@@ -1,0 +1,210 @@
+"""Fitting a candidate's parameters to a recording, and judging it on held-out data.
+
+The residual is the simulation minus the recording on the training part of the time grid,
+each channel divided by its scale so every channel counts alike.  scipy's least_squares works
+on the parameters' log (scale parameters) or their scaled values, within physical bounds.
+Candidates are compared on the held-out part with an information criterion whose sample count
+is the *effective* one (neighbouring samples of a smooth residual are not independent).
+"""
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from ..core.errors import SimulationError
+from .candidates import Candidate
+
+_RUNNERS: dict = {}
+
+
+@dataclass
+class Problem:
+    """The data a fit needs, picklable so worker processes can take it."""
+    fmu: str
+    outputs: list[str]
+    grid: np.ndarray            # simulation time grid [s]
+    data: np.ndarray            # recording on the grid, (n, n_channels)
+    scale: np.ndarray           # per-channel scale for NRMSE (the recording's spread)
+    train: np.ndarray           # boolean mask on the grid
+    valid: np.ndarray           # boolean mask on the grid
+    n_eff_ratio: float = 1.0    # effective samples per sample (autocorrelation)
+    rtol: float | None = None
+    sos: np.ndarray | None = None   # zero-phase low-pass applied to simulations (data: already)
+    sigma: np.ndarray | None = None  # per-channel irreducible error (noise + chaos) [SI]
+
+    @property
+    def weight(self):
+        return 1.0 / (self.sigma if self.sigma is not None else self.scale)
+
+    def filt(self, sim):
+        """The simulation seen through the same low-pass as the data."""
+        if sim is None or self.sos is None or sim.shape[0] < 16:
+            return sim
+        from scipy.signal import sosfiltfilt
+        return sosfiltfilt(self.sos, sim, axis=0)
+
+
+@dataclass
+class FitResult:
+    """Outcome of fitting one candidate."""
+    key: str
+    values: dict                          # fitted FMU parameters
+    sse_train: float
+    sse_valid: float
+    nrmse_valid: dict                     # per channel, on the held-out part
+    std: dict = field(default_factory=dict)   # standard deviation of each fitted FMU parameter
+    nfev: int = 0
+    message: str = ""
+    ok: bool = True
+
+
+def _runner(problem: Problem):
+    from .runner import Runner
+    key = (problem.fmu, tuple(problem.outputs))
+    r = _RUNNERS.get(key)
+    if r is None:
+        r = _RUNNERS[key] = Runner(problem.fmu, problem.outputs, problem.grid, problem.rtol)
+    return r
+
+
+def simulate(problem: Problem, values: dict, stop=None, rtol=None):
+    """Simulated channels (n, n_channels) or None when the FMU fails."""
+    try:
+        return problem.filt(_runner(problem).run(values, stop, rtol))
+    except SimulationError:
+        return None
+
+
+def sse(problem: Problem, sim, mask) -> float:
+    if sim is None:
+        return float("inf")
+    n = sim.shape[0]
+    r = (sim - problem.data[:n]) * problem.weight
+    return float(np.sum(r[mask[:n]] ** 2))
+
+
+def nrmse_by_channel(problem: Problem, sim, mask) -> dict:
+    out = {}
+    for j, ch in enumerate(problem.outputs):
+        if sim is None:
+            out[ch] = float("inf")
+            continue
+        n = sim.shape[0]
+        d = problem.data[:n, j][mask[:n]]
+        e = sim[:, j][mask[:n]] - d
+        out[ch] = float(np.sqrt(np.mean(e**2)) / problem.scale[j])
+    return out
+
+
+def _values(cand: Candidate, x) -> dict:
+    v = {p.name: p.from_unit(xi) for p, xi in zip(cand.params, x)}
+    for tied, src in cand.tie.items():
+        v[tied] = v[src]
+    return {**cand.fixed, **v}
+
+
+def screen(problem: Problem, cand: Candidate, base: dict) -> tuple[float, np.ndarray]:
+    """Training SSE at a few starting points across the range of the first parameter;
+    returns (best SSE, best start in optimiser coordinates)."""
+    x0 = np.array([p.to_unit(p.initial) for p in cand.params])
+    p = cand.params[0]
+    lo, hi = p.to_unit(p.lower), p.to_unit(p.upper)
+    trials = [x0] + [np.r_[lo + f * (hi - lo), x0[1:]] for f in (0.25, 0.75)]
+    stop = problem.grid[problem.train][-1]
+    best = (float("inf"), x0)
+    for x in trials:
+        s = sse(problem, simulate(problem, {**base, **_values(cand, x)}, stop), problem.train)
+        if s < best[0]:
+            best = (s, x)
+    return best
+
+
+def fit(problem: Problem, cand: Candidate, base: dict, x0=None, max_nfev: int = 30) -> FitResult:
+    """Least-squares fit of ``cand``'s parameters on the training data."""
+    if x0 is None:
+        x0 = np.array([p.to_unit(p.initial) for p in cand.params])
+    lo = np.array([p.to_unit(p.lower) for p in cand.params])
+    hi = np.array([p.to_unit(p.upper) for p in cand.params])
+    x0 = np.clip(x0, lo + 1e-9 * (hi - lo), hi - 1e-9 * (hi - lo))
+    stop = problem.grid[problem.train][-1]
+    n_train = int(problem.train.sum()) * len(problem.outputs)
+    penalty = np.full(n_train, 1e3)
+
+    def residual(x):
+        sim = simulate(problem, {**base, **_values(cand, x)}, stop)
+        if sim is None:
+            return penalty
+        n = sim.shape[0]
+        r = (sim - problem.data[:n]) * problem.weight
+        return r[problem.train[:n]].ravel()
+
+    try:
+        # steps of 1 % in the optimiser's coordinates: an adaptive solver with events makes
+        # the residual rough on finer scales
+        res = least_squares(residual, x0, bounds=(lo, hi), x_scale=1.0, diff_step=1e-2,
+                            max_nfev=max_nfev, method="trf")
+    except Exception as exc:     # a model that cannot even be evaluated at the start
+        return FitResult(cand.key, {}, float("inf"), float("inf"), {}, ok=False,
+                         message=str(exc))
+    values = _values(cand, res.x)
+    full = simulate(problem, {**base, **values})
+    s_train = float(2 * res.cost)
+    s_valid = sse(problem, full, problem.valid)
+    # parameter uncertainty from the Gauss-Newton covariance, inflated for correlated samples
+    std = {}
+    try:
+        J = res.jac
+        dof = max(n_train * problem.n_eff_ratio - len(res.x), 1.0)
+        s2 = s_train * problem.n_eff_ratio / dof
+        cov = np.linalg.pinv(J.T @ J) * s2 / problem.n_eff_ratio
+        for p, xi, var in zip(cand.params, res.x, np.diag(cov)):
+            sd = np.sqrt(max(var, 0.0))
+            std[p.name] = float(p.from_unit(xi) * sd) if p.log else float(sd * p.scale)
+    except Exception:
+        pass
+    return FitResult(cand.key, values, s_train, s_valid,
+                     nrmse_by_channel(problem, full, problem.valid), std, int(res.nfev),
+                     res.message, ok=bool(np.isfinite(s_valid)))
+
+
+def criterion(sse_valid: float, n_valid: int, k: int, n_eff_ratio: float) -> float:
+    """BIC on the held-out data with the effective number of samples."""
+    n = max(n_valid * n_eff_ratio, k + 2.0)
+    return n * np.log(max(sse_valid, 1e-300) / n) + k * np.log(n)
+
+
+def effective_ratio(resid: np.ndarray) -> float:
+    """Effective independent samples per sample of a residual: 1 / (1 + 2 sum rho_k), from
+    its autocorrelation up to the first zero crossing."""
+    r = resid - resid.mean()
+    if not np.any(r):
+        return 1.0
+    n = r.size
+    f = np.fft.rfft(r, 2 * n)
+    ac = np.fft.irfft(f * np.conj(f))[:n]
+    ac = ac / ac[0]
+    first_neg = np.argmax(ac <= 0) if np.any(ac <= 0) else n
+    tau = 1 + 2 * np.sum(ac[1:first_neg])
+    return float(np.clip(1.0 / tau, 1.0 / n, 1.0))
+
+
+def worker_screen(args):
+    problem, cand, base = args
+    s, x = screen(problem, cand, base)
+    return cand.key, s, x
+
+
+def worker_fit(args):
+    problem, cand, base, x0 = args
+    return fit(problem, cand, base, x0)
+
+
+def pool(processes=None):
+    """A process pool for the fits (fork: the workers inherit the compiled FMUs' paths)."""
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+    n = processes or os.cpu_count() or 1
+    return ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("fork"))

@@ -1,0 +1,84 @@
+"""Fast repeated simulation of one FMU with different parameter values.
+
+The diagnosis simulates the same compiled model hundreds of times while fitting.  A Runner
+extracts the FMU once, instantiates it once, and for every run resets it, sets the
+parameters and steps it through the sample times, reading the requested variables.
+"""
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from ..core.errors import SimulationError
+
+
+class Runner:
+    """Simulate ``fmu`` on the time grid ``times`` [s] (uniform, from times[0]) and return
+    the variables ``outputs``.  The model must need no inputs (recorded inputs are played
+    back inside it)."""
+
+    def __init__(self, fmu, outputs, times, rtol: float | None = None):
+        from fmpy import extract, read_model_description
+        from fmpy.fmi2 import FMU2Slave
+        self.path = os.fspath(fmu)
+        self.md = read_model_description(self.path)
+        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
+        missing = [o for o in outputs if o not in self.vr]
+        if missing:
+            raise SimulationError(f"{os.path.basename(self.path)} has no variable(s) "
+                                  f"{', '.join(missing)}")
+        self.outputs = list(outputs)
+        self.out_vr = [self.vr[o] for o in outputs]
+        self.times = np.asarray(times, dtype=float)
+        self.rtol = rtol
+        self._dir = extract(self.path)
+        self._fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self._dir,
+                              modelIdentifier=self.md.coSimulation.modelIdentifier,
+                              instanceName="diagnosis")
+        self._fmu.instantiate()
+        self._fresh = True
+
+    def has(self, name: str) -> bool:
+        return name in self.vr
+
+    def run(self, params: dict | None = None, stop: float | None = None,
+            rtol: float | None = None) -> np.ndarray:
+        """Array (n_times, n_outputs) for the parameter values ``params`` {name: value}.
+        Raises SimulationError when the FMU fails (with its message)."""
+        f = self._fmu
+        if not self._fresh:
+            f.reset()
+        self._fresh = False
+        t = self.times
+        if stop is not None:
+            t = t[t <= stop + 1e-12]
+        try:
+            f.setupExperiment(tolerance=rtol or self.rtol, startTime=float(t[0]))
+            if params:
+                f.setReal([self.vr[k] for k in params], [float(v) for v in params.values()])
+            f.enterInitializationMode()
+            f.exitInitializationMode()
+            out = np.empty((t.size, len(self.out_vr)))
+            out[0] = f.getReal(self.out_vr)
+            dt = t[1] - t[0]
+            for i in range(1, t.size):
+                f.doStep(t[i - 1], dt)
+                out[i] = f.getReal(self.out_vr)
+        except Exception as exc:
+            raise SimulationError(f"{os.path.basename(self.path)} failed with {params}: "
+                                  f"{exc}") from None
+        return out
+
+    def close(self):
+        try:
+            self._fmu.terminate()
+        except Exception:       # terminate in a failed state is refused; free anyway
+            pass
+        self._fmu.freeInstance()
+
+    def __del__(self):
+        try:
+            self.close()
+        except Exception:
+            pass
