@@ -9,7 +9,9 @@
 from .core import (BuildError, Component, HydromechError, ModelError, Param, SimulationError,
                    System, der, time)
 from .simulation import simulate
+from . import diagnose  # noqa: E402  (callable: hydromech.diagnose(system, recording, ...))
 
-__all__ = ["System", "Component", "Param", "der", "time", "simulate", "HydromechError",
+__all__ = ["System", "Component", "Param", "der", "time", "simulate", "diagnose",
+           "HydromechError",
            "ModelError", "BuildError", "SimulationError"]
 __version__ = "0.1.0"
