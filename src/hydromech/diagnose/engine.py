@@ -35,6 +35,7 @@ MIN_GAIN = 0.25
 MAX_FIT_RATE = 1000.0       # Hz: the fit grid is the recording decimated to at most this rate
 MAX_FIT_SPAN = 8.0          # s of record used for fitting and held-out judgement
 MIN_COHERENCE = 0.7         # the fit band ends where model and recording stop being coherent
+MODEL_TOLERANCE = 0.005     # relative: see the irreducible error in diagnose()
 N_FIT = 4                   # candidates fitted after screening, per round
 
 
@@ -275,9 +276,11 @@ def diagnose(system: System, recording, inputs=(), outputs=(), candidates=None, 
 
     base_fmu = cache.fmu("base", base_system)
     problem = fitting.Problem(base_fmu, outputs, grid, data, scale, train, valid, rtol=rtol)
-    raw_nominal = fitting.simulate(problem, {})
-    if raw_nominal is None:
-        raise ModelError(f"model '{system.name}' fails to simulate the recording as it is")
+    try:
+        raw_nominal = fitting._runner(problem).run({})
+    except Exception as exc:
+        raise ModelError(f"model '{system.name}' fails to simulate the recording as it is: "
+                         f"{exc}") from None
     everywhere = np.ones(grid.size, bool)
     nrmse_full = fitting.nrmse_by_channel(problem, raw_nominal, everywhere)
     # compare where model and recording are coherent: above that band the response is
@@ -298,7 +301,10 @@ def diagnose(system: System, recording, inputs=(), outputs=(), candidates=None, 
     chaos = np.std(retuned - nominal, axis=0) if retuned is not None else np.zeros(len(outputs))
     band_noise = np.array([noise[ch] * np.sqrt(min(1.0, 2 * f_c * (grid[1] - grid[0])))
                            for ch in outputs])
-    problem.sigma = np.sqrt(chaos**2 + band_noise**2 + (1e-4 * scale) ** 2)
+    # MODEL_TOLERANCE of each channel's spread is what no engineer would call a mismatch (a
+    # sample-and-hold in the acquisition, a solver's tolerance): differences below it do not
+    # make an effect "missing"
+    problem.sigma = np.sqrt(chaos**2 + band_noise**2 + (MODEL_TOLERANCE * scale) ** 2)
     problem.n_eff_ratio = float(np.mean([
         fitting.effective_ratio((nominal[:, j] - data[:, j])[span]) for j in range(len(outputs))]))
 
@@ -367,6 +373,15 @@ def diagnose(system: System, recording, inputs=(), outputs=(), candidates=None, 
             if gain < MIN_GAIN or crit_new >= crit_old:
                 rejected.insert(0, effect)
                 break
+            # polish the accepted fit: a half-converged fit leaves a residual that the next
+            # round would mistake for another missing effect
+            x_best = np.array([p.to_unit(r.values[p.name]) for p in c.params])
+            polished = fitting.fit(problems[c.key][1], c.spec(), current_values, x_best,
+                                   max_nfev=80)
+            if polished.ok and polished.sse_valid < r.sse_valid:
+                log.append(f"  polished {c.key}: held-out SSE {r.sse_valid:.4g} -> "
+                           f"{polished.sse_valid:.4g}")
+                r, effect = polished, _effect(c, polished)
             accepted.append(effect)
             tried.add(c.key)
             current = _bake(problems[c.key][0], r.values)

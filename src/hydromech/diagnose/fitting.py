@@ -171,8 +171,10 @@ def fit(problem: Problem, cand: Candidate, base: dict, x0=None, max_nfev: int = 
 
 
 def criterion(sse_valid: float, n_valid: int, k: int, n_eff_ratio: float) -> float:
-    """BIC on the held-out data with the effective number of samples."""
-    n = max(n_valid * n_eff_ratio, k + 2.0)
+    """BIC on the held-out data with the effective number of samples (at least 30: a
+    held-out record carries more than a handful of independent facts, even when its
+    residual is as smooth as a drift)."""
+    n = max(n_valid * n_eff_ratio, 30.0)
     return n * np.log(max(sse_valid, 1e-300) / n) + k * np.log(n)
 
 

@@ -3,8 +3,17 @@
 CSV (header row of channel names, first column ``time`` in s, SI units), MATLAB .mat and numpy
 .npz files are read into a :class:`Recording`.  Everything that would make a comparison with a
 simulation silently wrong is an error naming the file and the channel: non-monotonic or
-duplicated time stamps, NaN or inf samples, too few samples.  Uneven sampling is repaired by
-resampling onto the mean rate, with a warning.
+duplicated time stamps, NaN or inf samples, too few samples, a gap in the time stamps, a field
+that is not a number, a channel of another length (another sample rate) without its own time
+stamps, complex or matrix-shaped channels, unreadable files.
+
+Repairs, each with a warning: uneven sampling is resampled onto the mean rate; a channel of
+an .npz/.mat file stored with its own time stamps (``time_<name>`` or ``t_<name>``, another
+sample rate) is interpolated onto the main time base; a CSV whose last line has no line end
+(a file cut while being written) loses that possibly cut-short line; a delimiter ending every
+CSV line (an empty last column) is ignored.  A byte-order mark before the header is not part
+of the first name.  Scalars and vectors shorter than MIN_SAMPLES in .npz/.mat files (gains,
+the sample time) are metadata, not channels.
 """
 from __future__ import annotations
 
@@ -28,6 +37,11 @@ UNIT_FACTORS = {"Pa": 1.0, "bar": 1e5, "kPa": 1e3, "MPa": 1e6, "psi": 6894.757,
                 "m/s": 1.0, "mm/s": 1e-3, "": 1.0, "-": 1.0}
 
 MIN_SAMPLES = 16
+#: a time step longer than this many median steps is a gap: the recording is not continuous
+GAP_FACTOR = 5.0
+#: units the time channel may be given in
+TIME_UNITS = ("s", "ms", "us")
+UNIT_FACTORS.setdefault("us", 1e-6)
 
 
 @dataclass
@@ -120,6 +134,12 @@ def resample_uniform(rec: Recording, dt: float | None = None) -> Recording:
     d = np.diff(rec.time)
     if dt is None and np.ptp(d) <= 1e-3 * np.mean(d):
         return rec
+    # interpolating across a gap would draw a straight line where nothing was measured
+    k = int(np.argmax(d))
+    if d[k] > GAP_FACTOR * np.median(d):
+        raise RecordingError(f"{rec.source}: a gap of {d[k]:.6g} s after t = {rec.time[k]:.6g} s "
+                             f"(the median time step is {np.median(d):.3g} s); the recording is "
+                             "not continuous: load its parts separately")
     dt = dt or float(np.mean(d))
     t = np.arange(rec.time[0], rec.time[-1] + 0.5 * dt, dt)
     t = t[t <= rec.time[-1] + 1e-12]
@@ -135,18 +155,24 @@ def load_recording(path, *, units: dict | None = None, time_channel: str = "time
     ({channel: unit name, e.g. 'bar'}) to SI.  Uneven sampling is resampled with a warning."""
     path = os.fspath(path)
     if not os.path.isfile(path):
-        raise RecordingError(f"recording {path} does not exist")
+        raise RecordingError(f"recording {path} {'is not a file' if os.path.exists(path) else 'does not exist'}")
     ext = os.path.splitext(path)[1].lower()
     if ext == ".csv":
         time, channels = _read_csv(path, time_channel)
     elif ext == ".mat":
         time, channels = _read_arrays(_loadmat(path), path, time_channel)
     elif ext == ".npz":
-        with np.load(path, allow_pickle=False) as z:
-            time, channels = _read_arrays({k: z[k] for k in z.files}, path, time_channel)
+        time, channels = _read_arrays(_loadnpz(path), path, time_channel)
     else:
         raise RecordingError(f"recording {path}: unknown file type '{ext}' (use .csv, .mat, .npz)")
-    for name, unit in (units or {}).items():
+    units = dict(units or {})
+    if time_channel in units:
+        unit = units.pop(time_channel)
+        if unit not in TIME_UNITS:
+            raise RecordingError(f"{path}: unit '{unit}' given for the time channel "
+                                 f"'{time_channel}' is not one of {', '.join(TIME_UNITS)}")
+        time = time * UNIT_FACTORS[unit]
+    for name, unit in units.items():
         if name not in channels:
             raise RecordingError(f"{path}: units given for channel '{name}', which the file "
                                  f"does not have; it has {', '.join(channels)}")
@@ -160,44 +186,77 @@ def load_recording(path, *, units: dict | None = None, time_channel: str = "time
 
 
 def _unit_sanity(rec: Recording) -> None:
-    """Warn when a pressure channel looks as if it was recorded in bar rather than Pa."""
+    """Warn when a pressure channel (p_...) looks as if it was recorded in bar rather than Pa,
+    or a position channel (x_...) in mm rather than m (a rig stroke is well below 2 m)."""
     for name, v in rec.channels.items():
-        if name.startswith("p_") and np.nanmax(np.abs(v)) < 5e3 and np.nanmax(np.abs(v)) > 0.5:
-            warnings.warn(f"{rec.source}: channel '{name}' peaks at {np.max(np.abs(v)):.3g}: "
+        peak = float(np.max(np.abs(v))) if v.size else 0.0
+        if name.startswith("p_") and 0.5 < peak < 5e3:
+            warnings.warn(f"{rec.source}: channel '{name}' peaks at {peak:.3g}: "
                           "if it is in bar, load it with units={'" + name + "': 'bar'}",
+                          stacklevel=3)
+        elif name.startswith("x_") and 2.0 < peak < 5e3:
+            warnings.warn(f"{rec.source}: channel '{name}' peaks at {peak:.3g}: "
+                          "if it is in mm, load it with units={'" + name + "': 'mm'}",
                           stacklevel=3)
 
 
 def _read_csv(path, time_channel):
-    with open(path, newline="") as fh:
-        header = next(csv.reader(fh), None)
+    try:
+        # utf-8-sig: a byte-order mark (spreadsheet exports) is not part of the first name
+        with open(path, newline="", encoding="utf-8-sig") as fh:
+            text = fh.read()
+    except UnicodeDecodeError as exc:
+        raise RecordingError(f"{path}: not a UTF-8 text file (byte {exc.object[exc.start]:#04x} "
+                             f"at offset {exc.start}); a CSV recording is text") from None
+    rows = [r for r in csv.reader(text.splitlines())]
+    header = rows[0] if rows else None
     if not header:
         raise RecordingError(f"{path}: empty file")
     header = [h.strip() for h in header]
+    body = [(lineno, r) for lineno, r in enumerate(rows[1:], start=2)
+            if r and any(c.strip() for c in r)]
+    if body and not text.endswith(("\n", "\r")):
+        # a file cut while being written: its last line may hold a cut number ("1e7" -> "1")
+        lineno, _ = body.pop()
+        warnings.warn(f"{path}: the last line ({lineno}) has no line end, so it may be cut "
+                      "short (a truncated file); it was dropped", stacklevel=3)
+    if header[-1] == "" and len(header) > 1 and all(len(r) == len(header) and not r[-1].strip()
+                                                    for _, r in body):
+        warnings.warn(f"{path}: every line ends with a delimiter; the empty last column was "
+                      "ignored", stacklevel=3)
+        header = header[:-1]
+        body = [(lineno, r[:-1]) for lineno, r in body]
     if time_channel not in header:
         raise RecordingError(f"{path}: no '{time_channel}' column in the header "
                              f"({', '.join(header[:12])})")
+    if "" in header:
+        raise RecordingError(f"{path}: column {header.index('') + 1} of the header has no name")
     if len(set(header)) != len(header):
         dup = sorted({h for h in header if header.count(h) > 1})
         raise RecordingError(f"{path}: duplicated column name(s) {', '.join(dup)}")
-    rows = []
-    with open(path, newline="") as fh:
-        reader = csv.reader(fh)
-        next(reader)
-        for lineno, row in enumerate(reader, start=2):
-            if not row or all(not c.strip() for c in row):
-                continue
-            if len(row) != len(header):
-                raise RecordingError(f"{path}: line {lineno} has {len(row)} fields, the header "
-                                     f"{len(header)}; the file may be truncated or corrupt")
+    data = np.empty((len(body), len(header)))
+    for i, (lineno, row) in enumerate(body):
+        if len(row) != len(header):
+            raise RecordingError(f"{path}: line {lineno} has {len(row)} fields, the header "
+                                 f"{len(header)}; the file may be truncated or corrupt")
+        for k, cell in enumerate(row):
             try:
-                rows.append([float(c) for c in row])
+                data[i, k] = float(cell)
             except ValueError:
-                raise RecordingError(f"{path}: line {lineno} holds a value that is not a "
-                                     f"number: {','.join(row)[:80]}") from None
-    data = np.array(rows, dtype=float).reshape(-1, len(header))
+                why = ("is empty (a channel sampled at a lower rate than time? resample it onto "
+                       "the time column first)" if not cell.strip()
+                       else f"holds {cell.strip()[:20]!r}, which is not a number")
+                raise RecordingError(f"{path}: line {lineno}, column '{header[k]}' {why}") from None
     cols = {h: data[:, i] for i, h in enumerate(header)}
     return cols.pop(time_channel), cols
+
+
+def _loadnpz(path):
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            return {k: z[k] for k in z.files}
+    except Exception as exc:      # a zip error, a pickled object array, a cut file
+        raise RecordingError(f"{path}: not a readable .npz file ({exc})") from None
 
 
 def _loadmat(path):
@@ -215,11 +274,48 @@ def _read_arrays(arrays: dict, path, time_channel):
     if tkey is None:
         raise RecordingError(f"{path}: no '{time_channel}' variable; it has {', '.join(arrays)}")
     time = np.asarray(arrays[tkey], dtype=float).ravel()
+    # time stamps of channels recorded at another rate: time_<name> or t_<name>
+    own_time = {}
+    for k in arrays:
+        for prefix in ("time_", "t_"):
+            if k.startswith(prefix) and k[len(prefix):] in arrays:
+                own_time[k[len(prefix):]] = k
     channels = {}
     for k, v in arrays.items():
-        if k == tkey:
+        if k == tkey or k in own_time.values():
             continue
         v = np.asarray(v)
-        if v.size == time.size and np.issubdtype(v.dtype, np.number):
+        if not np.issubdtype(v.dtype, np.number):
+            continue                      # text, cells, structs: not channels
+        if np.iscomplexobj(v):
+            raise RecordingError(f"{path}: channel '{k}' is complex; a recording holds reals")
+        if v.size == time.size and max(v.shape, default=1) == v.size:
             channels[k] = v.astype(float).ravel()
+        elif v.size < MIN_SAMPLES:
+            continue                      # scalars and short vectors: gains, a sample time
+        elif max(v.shape) != v.size:
+            raise RecordingError(f"{path}: channel '{k}' has shape {v.shape}; store each column "
+                                 "as a channel of its own")
+        elif k in own_time:
+            channels[k] = _onto(time, np.asarray(arrays[own_time[k]], dtype=float).ravel(),
+                                v.astype(float).ravel(), path, k, own_time[k])
+        else:
+            raise RecordingError(f"{path}: channel '{k}' has {v.size} samples, time has "
+                                 f"{time.size}; if it was sampled at another rate, store its "
+                                 f"time stamps as 'time_{k}'")
     return time, channels
+
+
+def _onto(time, t_k, v, path, name, tname):
+    """Channel ``name`` sampled at its own times t_k [s], interpolated onto ``time`` [s]."""
+    if t_k.size != v.size or not np.all(np.isfinite(t_k)) or np.any(np.diff(t_k) <= 0):
+        raise RecordingError(f"{path}: '{tname}', the time stamps of channel '{name}', must be "
+                             f"{v.size} finite, strictly increasing values")
+    tol = 1e-9 * max(1.0, float(np.max(np.abs(time))))
+    if t_k[0] > time[0] + tol or t_k[-1] < time[-1] - tol:
+        raise RecordingError(f"{path}: channel '{name}' covers {t_k[0]:g}..{t_k[-1]:g} s, time "
+                             f"{time[0]:g}..{time[-1]:g} s; it cannot be extrapolated")
+    warnings.warn(f"{path}: channel '{name}' ({v.size} samples at its own time stamps "
+                  f"'{tname}') was interpolated linearly onto '{len(time)}' samples of time",
+                  stacklevel=4)
+    return np.interp(time, t_k, v)

@@ -61,9 +61,11 @@ class Runner:
             f.exitInitializationMode()
             out = np.empty((t.size, len(self.out_vr)))
             out[0] = f.getReal(self.out_vr)
-            dt = t[1] - t[0]
+            now = float(t[0])
             for i in range(1, t.size):
-                f.doStep(t[i - 1], dt)
+                h = float(t[i]) - now       # recorded time stamps may jitter: follow them
+                f.doStep(now, h)
+                now += h                    # the same sum the FMU forms, so they agree
                 out[i] = f.getReal(self.out_vr)
         except Exception as exc:
             raise SimulationError(f"{os.path.basename(self.path)} failed with {params}: "

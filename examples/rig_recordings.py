@@ -1,0 +1,98 @@
+"""Recordings of the demonstration rig made with hydromech's own simulator, with one effect
+concealed at a time, realistic sensor noise and a choice of excitation.  They are the proof
+cases of the diagnosis (tests/diagnose, examples/diagnose_demo.py): the diagnosis only ever
+sees the CSV, never the model that made it.
+"""
+from __future__ import annotations
+
+import os
+
+import numpy as np
+from scipy.signal import chirp
+
+import hydromech
+from demo_rig import CHANNELS, build_rig, fatigue_reference, profile_signal
+from hydromech.components import hydraulic as hy
+from hydromech.components import signal as sg
+from hydromech.diagnose import Recording
+
+#: sensor noise (standard deviation, SI) of a typical rig's data acquisition
+NOISE = {"u_valve": 1e-3, "x_spool": 1e-3, "x_piston": 2e-6, "F_loadcell": 5.0, "p_A": 2e4,
+         "p_B": 2e4, "p_supply": 2e4}
+
+
+def excitation(kind: str, T: float, fs: float, seed: int = 0):
+    """(t, reference [V]): 'fatigue' (0.2 s steps), 'sweep' (0.5-30 Hz log) or 'sine' (3 Hz)."""
+    t = np.arange(0, T, 1 / fs)
+    if kind == "fatigue":
+        times, loads = fatigue_reference(t_step=0.2, amplitude=0.4, n=int(T / 0.2) + 2, seed=seed)
+        return t, profile_signal(times, loads, t)
+    if kind == "sweep":
+        return t, 0.15 * chirp(t, 0.5, T, 30.0, method="logarithmic") * np.minimum(t / 0.5, 1)
+    if kind == "sine":
+        return t, 0.3 * np.sin(2 * np.pi * 3.0 * t) * np.minimum(t / 0.5, 1)
+    raise ValueError(f"excitation {kind!r}: use 'fatigue', 'sweep' or 'sine'")
+
+
+def truth_rig(effect: str, **rig):
+    """The 'real' rig: build_rig(**rig) with ``effect`` concealed in it."""
+    if effect == "play":
+        return build_rig(interface="play", gap=0.2e-3, name="truth", **rig)
+    if effect == "parameter":                       # dead volume 30 % larger than modelled
+        s = build_rig(name="truth", **rig)
+        s["cyl"].params["V_0"].value *= 1.3
+        return s
+    s = build_rig(name="truth", **rig)
+    if effect == "none":
+        return s
+    if effect == "dead_time":
+        d = s.add(sg.TransportDelay("true_delay", order=4, T=5e-3))
+        s.insert(d, s["ctrl"].y, s["valve"].u, port_a="u", port_b="y")
+    elif effect == "gain":
+        s["valve"].params["K_v"].value *= 1.4
+    elif effect == "leakage":
+        s["cyl"].params["C_leak"].value = 3e-12
+    elif effect == "valve_underlap":
+        s["valve"].params["A_leak"].value = 0.03 * s["valve"].params["A_port"].value
+    elif effect == "entrained_air":
+        old = s["cyl"]
+        p = {k: v.value for k, v in old.params.items()}
+        s.replace("cyl", hy.EntrainedAirCylinder("cyl", p_A0=old.vars["p_A"].start,
+                                                 p_B0=old.vars["p_B"].start,
+                                                 air_fraction=0.02, **p))
+    elif effect == "friction":
+        from hydromech.components import translational as tr
+        g = s.add(tr.Fixed("true_ground"))
+        f = s.add(tr.CoulombFriction("true_friction", F_c_pos=300.0, F_c_neg=300.0, F_v=200.0))
+        s.connect(g.flange, f.flange_a)
+        s.connect(f.flange_b, s["cyl"].flange)
+    elif effect == "friction_asymmetric":
+        from hydromech.components import translational as tr
+        g = s.add(tr.Fixed("true_ground"))
+        f = s.add(tr.CoulombFriction("true_friction", F_c_pos=400.0, F_c_neg=150.0, F_v=200.0))
+        s.connect(g.flange, f.flange_a)
+        s.connect(f.flange_b, s["cyl"].flange)
+    else:
+        raise ValueError(f"unknown concealed effect {effect!r}")
+    return s
+
+
+def make_recording(effect: str, path, *, kind="fatigue", T=8.0, fs=2000.0, seed=0,
+                   **rig) -> Recording:
+    """Simulate the truth rig with ``effect`` concealed, add sensor noise, write ``path``
+    (CSV with the RIG_SPEC §5 channels) and return the Recording."""
+    truth = truth_rig(effect, **rig)
+    fmu = truth.export_fmu(os.path.splitext(os.fspath(path))[0] + "_truth.fmu", overwrite=True)
+    t, ref = excitation(kind, T, fs, seed)
+    inp = np.zeros(t.size, dtype=[("time", float), ("reference", float)])
+    inp["time"], inp["reference"] = t, ref
+    res = hydromech.simulate(fmu, stop_time=t[-1], input=inp, output=list(CHANNELS[1:]),
+                             output_interval=1 / fs)
+    n = min(t.size, res.size)
+    rng = np.random.default_rng(seed + 1000)
+    ch = {"reference": ref[:n]}
+    for c in CHANNELS[1:]:
+        ch[c] = res[c][:n] + rng.normal(0.0, NOISE[c], n)
+    rec = Recording(res["time"][:n], ch, os.fspath(path))
+    rec.to_csv(path)
+    return rec
