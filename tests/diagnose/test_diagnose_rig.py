@@ -25,7 +25,11 @@ def test_missing_friction_is_found_and_fitted(tmp_path):
     top = d.missing[0]
     assert top.effect == "friction"
     assert top.parameters["coulomb"] == pytest.approx(300.0, rel=0.2)
-    assert d.nrmse_after["x_piston"] < d.nrmse_before["x_piston"] / 5
+    # the chamber pressures carry the friction force: the most affected channels
+    worst = max(d.channels, key=lambda c: d.nrmse_before[c])
+    assert worst in ("p_A", "p_B")
+    assert d.nrmse_after[worst] < d.nrmse_before[worst] / 5
+    assert all(d.nrmse_after[c] < d.nrmse_before[c] for c in d.channels)
 
 
 def test_nothing_is_reported_when_nothing_is_missing(tmp_path):
