@@ -10,6 +10,7 @@ from .core import (BuildError, Component, HydromechError, ModelError, Param, Sim
                    System, der, time)
 from .simulation import simulate
 from . import diagnose  # noqa: E402  (callable: hydromech.diagnose(system, recording, ...))
+from . import study  # noqa: E402,F401  (hydromech.study.run, grid, sample, tune_controller)
 
 __all__ = ["System", "Component", "Param", "der", "time", "simulate", "diagnose",
            "HydromechError",

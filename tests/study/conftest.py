@@ -1,0 +1,21 @@
+"""FMUs for the study tests, built once per session into pytest's tmp dirs."""
+import os
+import sys
+
+import pytest
+
+sys.path.insert(0, os.path.dirname(__file__))
+
+from study_models import mass_spring_damper, servo  # noqa: E402
+
+
+@pytest.fixture(scope="session")
+def msd_fmu(tmp_path_factory):
+    """Mass-spring-damper FMU (parameters m.m, k.c, d.d; input F [N]; output x [m])."""
+    return mass_spring_damper().export_fmu(tmp_path_factory.mktemp("study") / "msd.fmu")
+
+
+@pytest.fixture(scope="session")
+def servo_fmu(tmp_path_factory):
+    """A mass-spring-damper under the thesis controller (input reference, outputs x, u_valve)."""
+    return servo().export_fmu(tmp_path_factory.mktemp("study") / "servo.fmu")
