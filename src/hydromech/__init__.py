@@ -9,10 +9,11 @@
 from .core import (BuildError, Component, HydromechError, ModelError, Param, SimulationError,
                    System, der, time)
 from .simulation import simulate
+from .initialise import steady_state
 from . import diagnose  # noqa: E402  (callable: hydromech.diagnose(system, recording, ...))
 from . import study  # noqa: E402,F401  (hydromech.study.run, grid, sample, tune_controller)
 
-__all__ = ["System", "Component", "Param", "der", "time", "simulate", "diagnose",
+__all__ = ["System", "Component", "Param", "der", "time", "simulate", "steady_state", "diagnose",
            "HydromechError",
            "ModelError", "BuildError", "SimulationError"]
 __version__ = "0.1.0"
