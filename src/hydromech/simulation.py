@@ -1,16 +1,22 @@
 """Run an FMU through fmpy: ``hydromech.simulate``."""
 from __future__ import annotations
 
+import logging
 import os
 
 import numpy as np
 
 from .core.errors import SimulationError
 
+log = logging.getLogger(__name__)
+# FMI status -> logging level; discards and errors also end up in the SimulationError
+_LEVELS = {0: logging.DEBUG, 1: logging.WARNING, 2: logging.INFO, 3: logging.INFO, 4: logging.ERROR}
+
 
 def simulate(fmu, stop_time: float = 1.0, *, start_time: float = 0.0, start_values=None,
              output=None, input=None, fmi_type: str = "CoSimulation", step_size=None,
-             output_interval=None, tolerance=None, solver: str = "CVode", **kwargs):
+             output_interval=None, tolerance=None, solver: str = "CVode", fast: bool = False,
+             **kwargs):
     """Simulate an FMU file with fmpy and return fmpy's structured array (field ``time`` [s]
     and one field per requested output).
 
@@ -20,24 +26,183 @@ def simulate(fmu, stop_time: float = 1.0, *, start_time: float = 0.0, start_valu
     {name: (times, values)}; fmi_type: 'CoSimulation' (the FMU's embedded stiff solver) or
     'ModelExchange' (fmpy's solver, ``solver``); output_interval / step_size [s]: the
     communication step; tolerance: relative tolerance (for CS it is passed to
-    fmi2SetupExperiment and so overrides the FMU's solver.rtol)."""
+    fmi2SetupExperiment and so overrides the FMU's solver.rtol).
+
+    Raises SimulationError when a call into the FMU fails, quoting what the FMU logged (the
+    time and the state or variable at fault), and also when a run that fmpy reports as finished
+    holds NaN/inf samples or ended early after the FMU refused a step; the FMU's messages are
+    in the exception's ``fmu_messages`` [(status, category, text)].  A ``logger`` keyword is
+    called as well; messages also go to the ``hydromech.simulation`` logger.
+
+    fast: Co-Simulation of a hydromech FMU only: the whole run is one call into the FMU
+    (``hm_run_table``, which makes the same fmi2SetReal/fmi2DoStep/fmi2GetReal calls as fmpy's
+    loop, on the same communication points, with the inputs interpolated the same way), so
+    fmpy's Python work per communication step is saved; the result is the same array."""
     import fmpy
 
     path = os.fspath(fmu)
+    name = os.path.basename(path)
     if not os.path.isfile(path):
         raise SimulationError(f"FMU file {path} does not exist")
     if isinstance(input, dict):
         input = _input_table(input)
     if output_interval is None and step_size is not None:
         output_interval = step_size
+    messages: list[tuple[int, str, str]] = []
+    user_logger = kwargs.pop("logger", None)
+
+    def logger(env, instance, status, category, message):
+        text = _text(message)
+        messages.append((int(status), _text(category), text))
+        log.log(_LEVELS.get(int(status), logging.ERROR), "%s: %s", name, text)
+        if user_logger is not None:
+            user_logger(env, instance, status, category, message)
+
+    if fast:
+        if fmi_type != "CoSimulation" or set(kwargs) - {"timeout"}:
+            raise ValueError("simulate(fast=True) runs Co-Simulation only, without fmpy's "
+                             f"options {sorted(set(kwargs) - {'timeout'})}")
+        try:
+            result = _simulate_fast(path, start_time, stop_time, start_values or {}, output,
+                                    input, output_interval, tolerance, logger)
+        except Exception as exc:
+            raise _failure(f"simulation of {name} failed", exc, messages) from exc
+        _check_result(result, name, stop_time, messages)
+        return result
     try:
-        return fmpy.simulate_fmu(path, start_time=start_time, stop_time=stop_time,
-                                 start_values=start_values or {}, output=output, input=input,
-                                 fmi_type=fmi_type, output_interval=output_interval,
-                                 step_size=step_size, relative_tolerance=tolerance,
-                                 solver=solver, **kwargs)
+        result = fmpy.simulate_fmu(path, start_time=start_time, stop_time=stop_time,
+                                   start_values=start_values or {}, output=output, input=input,
+                                   fmi_type=fmi_type, output_interval=output_interval,
+                                   step_size=step_size, relative_tolerance=tolerance,
+                                   solver=solver, logger=logger, **kwargs)
     except Exception as exc:     # fmpy raises plain Exceptions for FMI errors
-        raise SimulationError(f"simulation of {os.path.basename(path)} failed: {exc}") from exc
+        raise _failure(f"simulation of {name} failed", exc, messages) from exc
+    _check_result(result, name, stop_time, messages)
+    return result
+
+
+def _simulate_fast(path, start_time, stop_time, start_values, output, input, output_interval,
+                   tolerance, logger):
+    """fmpy's Co-Simulation loop (simulateCS) with the loop itself in the FMU: instantiation,
+    start values and inputs through fmpy, every communication step in hm_run_table."""
+    import ctypes
+    import shutil
+
+    from fmpy import extract, read_model_description
+    from fmpy.simulation import (Input, apply_start_values, auto_interval, instantiate_fmu,
+                                 settable_in_initialization_mode, settable_in_instantiated)
+
+    md = read_model_description(path)
+    if md.coSimulation is None:
+        raise SimulationError(f"{os.path.basename(path)} has no Co-Simulation interface")
+    interval = output_interval or auto_interval(stop_time - start_time)
+    # fmpy's communication points: start + k interval, the last one cut at the stop time
+    n = int(np.floor((stop_time - start_time) / interval + 1e-9))
+    times = start_time + interval * np.arange(n + 1)
+    if not np.isclose(times[-1], stop_time, rtol=1e-12, atol=0.0) and times[-1] < stop_time:
+        times = np.append(times, stop_time)
+    if input is not None and np.any(np.diff(np.asarray(input["time"], float)) <= 0):
+        raise SimulationError("simulate(fast=True) needs input times without repeats (time "
+                              "events); use the fmpy loop for such an input")
+    variables = {v.name: v for v in md.modelVariables}
+    names = list(output) if output is not None else [v.name for v in md.modelVariables
+                                                      if v.causality == "output"]
+    for nm in names:
+        if nm not in variables or variables[nm].type != "Real":
+            raise SimulationError(f"{os.path.basename(path)} has no Real variable '{nm}'")
+    unzipdir = extract(path)
+    fmu = None
+    try:
+        fmu = instantiate_fmu(unzipdir, md, "CoSimulation", logger=logger)
+        fmu.setupExperiment(tolerance=tolerance, startTime=start_time, stopTime=stop_time)
+        start_values = dict(start_values)
+        apply_start_values(fmu, md, start_values, settable=settable_in_instantiated)
+        fmu.enterInitializationMode()
+        apply_start_values(fmu, md, start_values, settable=settable_in_initialization_mode)
+        if start_values:
+            raise SimulationError("start values could not be set: " + ", ".join(start_values))
+        inp = Input(fmu=fmu, modelDescription=md, signals=input)
+        if input is not None and inp.discrete:
+            raise SimulationError("simulate(fast=True) takes Real inputs only")
+        inp.apply(start_time)
+        fmu.exitInitializationMode()
+        in_vr, rows = [], []
+        for vrs, _values, _order, _der, table, _setter in (inp.continuous if input is not None
+                                                           else ()):
+            in_vr += list(vrs)
+            rows.append(np.array([inp.interpolate(time=t, t=inp.t, table=table,
+                                                  after_event=True)[0].ravel()
+                                  for t in times[:-1]]).reshape(len(times) - 1, len(vrs)))
+        values = np.ascontiguousarray(np.hstack(rows) if rows else np.zeros((len(times) - 1, 0)))
+        out_vr = [variables[nm].valueReference for nm in names]
+        out = np.zeros((len(times), len(out_vr)))
+        done = ctypes.c_long(0)
+        run = fmu.dll.hm_run_table
+        run.argtypes = [ctypes.c_void_p, ctypes.c_long, ctypes.c_void_p, ctypes.c_size_t,
+                        ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t, ctypes.c_void_p,
+                        ctypes.c_void_p, ctypes.POINTER(ctypes.c_long)]
+        run.restype = ctypes.c_int
+        times_c = np.ascontiguousarray(times, dtype=float)
+        in_vr_c = (ctypes.c_uint * max(len(in_vr), 1))(*in_vr)
+        out_vr_c = (ctypes.c_uint * max(len(out_vr), 1))(*out_vr)
+        status = run(fmu.component, len(times) - 1, times_c.ctypes.data, len(in_vr), in_vr_c,
+                     values.ctypes.data, len(out_vr), out_vr_c, out.ctypes.data,
+                     ctypes.byref(done))
+        if status != 0:
+            t_fail = times[max(done.value - 1, 0)]
+            raise SimulationError(f"the FMU returned status {status} in the communication "
+                                  f"step from t = {t_fail:.9g} s")
+        fmu.terminate()
+    finally:
+        if fmu is not None:
+            try:
+                fmu.freeInstance()
+            except Exception:       # already in an error state: nothing more to free
+                pass
+        shutil.rmtree(unzipdir, ignore_errors=True)
+    result = np.zeros(len(times), dtype=[("time", float)] + [(nm, float) for nm in names])
+    result["time"] = times
+    for j, nm in enumerate(names):
+        result[nm] = out[:, j]
+    return result
+
+
+def _text(s) -> str:
+    return s.decode("utf-8", "replace") if isinstance(s, bytes) else str(s or "")
+
+
+def _failure(head: str, exc, messages) -> SimulationError:
+    """A SimulationError led by the FMU's own first complaint (the cause; later ones are
+    usually the importer's follow-up calls being refused), then what fmpy said."""
+    bad = [m for m in messages if m[0] >= 2]
+    said = str(exc).strip().rstrip(".") if exc is not None else ""
+    if bad:
+        text = f"{head}: {bad[0][2]}"
+        if len(bad) > 1:
+            text += f" (then: {bad[-1][2]})"
+        if said:
+            text += f" [{said}]"
+    else:
+        text = f"{head}: {said}" if said else head
+    err = SimulationError(text)
+    err.fmu_messages = list(messages)
+    return err
+
+
+def _check_result(result, name, stop_time, messages) -> None:
+    """No NaN/inf reported as a result, and no run silently cut short."""
+    for field in result.dtype.names or ():
+        col = np.asarray(result[field], dtype=float)
+        bad = ~np.isfinite(col)
+        if bad.any():
+            i = int(np.argmax(bad))
+            raise _failure(f"simulation of {name} returned {field} = {col[i]} at t = "
+                           f"{result['time'][i]:.9g} s", None, messages)
+    if stop_time is not None and result.size and any(m[0] >= 2 for m in messages):
+        t_end = float(result["time"][-1])
+        if t_end < stop_time - 1e-9 * max(1.0, abs(stop_time)):
+            raise _failure(f"simulation of {name} stopped at t = {t_end:.9g} s instead of "
+                           f"{stop_time:g} s", None, messages)
 
 
 def _input_table(signals: dict) -> np.ndarray:

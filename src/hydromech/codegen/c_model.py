@@ -38,6 +38,14 @@ _MATH_CONSTANTS = [f"#ifndef {n}\n#define {n} {v!r}\n#endif" for n, v in {
     "M_SQRT1_2": math.sqrt(0.5)}.items()]
 
 
+def fmi_name(sym) -> str:
+    """The FMI name of a variable: der(der(x)) is written der(x,2), as the structured naming
+    convention of FMI 2.0 requires."""
+    from ..core.variables import der_order
+    base, n = der_order(sym)
+    return f"der({base.name},{n})" if n > 1 else sym.name
+
+
 def _c_string(s: str) -> str:
     return '"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'
 
@@ -363,31 +371,31 @@ def _model_info(model, lay, deps) -> ModelInfo:
         kind = lay.kind[sym]
         if sym in model.params:
             p: ParamInfo = model.params[sym]
-            svars.append(ScalarVariable(sym.name, lay.vr[sym], "parameter", "fixed", "exact",
+            svars.append(ScalarVariable(fmi_name(sym), lay.vr[sym], "parameter", "fixed", "exact",
                                         p.value, p.unit, p.description, p.min, p.max))
             continue
         if sym is RTOL:
-            svars.append(ScalarVariable(sym.name, lay.vr[sym], "parameter", "fixed", "exact",
+            svars.append(ScalarVariable(fmi_name(sym), lay.vr[sym], "parameter", "fixed", "exact",
                                         DEFAULT_RTOL, "", "relative tolerance of the embedded "
                                         "Co-Simulation solver", 1e-14, 1e-1))
             continue
         info: VarInfo = model.var_info.get(sym) or VarInfo(sym)
         if kind == "state":
-            sv = ScalarVariable(sym.name, lay.vr[sym], "local", "continuous", "exact",
+            sv = ScalarVariable(fmi_name(sym), lay.vr[sym], "local", "continuous", "exact",
                                 info.start, info.unit, info.description, nominal=info.nominal)
         elif kind == "derivative":
             base = sym.name[4:-1]
-            sv = ScalarVariable(sym.name, lay.vr[sym], "local", "continuous", "calculated",
+            sv = ScalarVariable(fmi_name(sym), lay.vr[sym], "local", "continuous", "calculated",
                                 None, info.unit, info.description or f"derivative of {base}",
                                 derivative=state_vr[model.states[[str(s) for s in model.states].index(base)]])
         elif kind == "input":
-            sv = ScalarVariable(sym.name, lay.vr[sym], "input", "continuous", None,
+            sv = ScalarVariable(fmi_name(sym), lay.vr[sym], "input", "continuous", None,
                                 info.start, info.unit, info.description, nominal=info.nominal)
         elif kind == "output":
-            sv = ScalarVariable(sym.name, lay.vr[sym], "output", "continuous", "calculated",
+            sv = ScalarVariable(fmi_name(sym), lay.vr[sym], "output", "continuous", "calculated",
                                 None, info.unit, info.description)
         else:
-            sv = ScalarVariable(sym.name, lay.vr[sym], "local", "continuous", "calculated",
+            sv = ScalarVariable(fmi_name(sym), lay.vr[sym], "local", "continuous", "calculated",
                                 None, info.unit, info.description)
         svars.append(sv)
     return ModelInfo(model_name=model.name, guid="", description=model.description,
@@ -451,7 +459,7 @@ def _render(model, lay, info, eval_body, z_body, jac_body, max_work) -> str:
         f"const int hm_n_work = {max_work};",
         f"const int hm_vr_rtol = {lay.vr[RTOL]};",
         arr("double", "hm_start", start, _c_double),
-        "const char *const hm_names[] = {" + ", ".join(_c_string(s.name) for s in lay.order) + "};",
+        "const char *const hm_names[] = {" + ", ".join(_c_string(fmi_name(s)) for s in lay.order) + "};",
         arr("int", "hm_states", info.states),
         arr("int", "hm_ders", info.derivatives),
         arr("double", "hm_nominal", nominal, _c_double),

@@ -95,10 +95,15 @@ class Recording:
         tmp = f"{path}.tmp{os.getpid()}"
         names = list(self.channels)
         data = np.column_stack([self.time] + [self.channels[n] for n in names])
-        with open(tmp, "w", newline="") as fh:
-            fh.write(",".join(["time"] + names) + "\n")
-            np.savetxt(fh, data, delimiter=",", fmt="%.10g")
-        os.replace(tmp, path)
+        try:
+            with open(tmp, "w", newline="") as fh:
+                fh.write(",".join(["time"] + names) + "\n")
+                np.savetxt(fh, data, delimiter=",", fmt="%.10g")
+            os.replace(tmp, path)
+        finally:
+            # a failed write (a full disk, Ctrl-C) leaves neither half a file nor the temporary
+            if os.path.exists(tmp):
+                os.unlink(tmp)
 
 
 def validate(rec: Recording) -> None:
@@ -215,17 +220,19 @@ def _read_csv(path, time_channel):
     header = [h.strip() for h in header]
     body = [(lineno, r) for lineno, r in enumerate(rows[1:], start=2)
             if r and any(c.strip() for c in r)]
-    if body and not text.endswith(("\n", "\r")):
-        # a file cut while being written: its last line may hold a cut number ("1e7" -> "1")
-        lineno, _ = body.pop()
-        warnings.warn(f"{path}: the last line ({lineno}) has no line end, so it may be cut "
-                      "short (a truncated file); it was dropped", stacklevel=3)
     if header[-1] == "" and len(header) > 1 and all(len(r) == len(header) and not r[-1].strip()
                                                     for _, r in body):
         warnings.warn(f"{path}: every line ends with a delimiter; the empty last column was "
                       "ignored", stacklevel=3)
         header = header[:-1]
         body = [(lineno, r[:-1]) for lineno, r in body]
+    if body and not text.endswith(("\n", "\r")) and len(body[-1][1]) == len(header) \
+            and all(_is_number(c) for c in body[-1][1]):
+        # A file cut while being written: its last line may hold a cut number ("1e7" -> "1")
+        # that still parses.  (A cut line that does not parse is refused below.)
+        lineno, _ = body.pop()
+        warnings.warn(f"{path}: the last line ({lineno}) has no line end, so it may be cut "
+                      "short (a truncated file); it was dropped", stacklevel=3)
     if time_channel not in header:
         raise RecordingError(f"{path}: no '{time_channel}' column in the header "
                              f"({', '.join(header[:12])})")
@@ -249,6 +256,14 @@ def _read_csv(path, time_channel):
                 raise RecordingError(f"{path}: line {lineno}, column '{header[k]}' {why}") from None
     cols = {h: data[:, i] for i, h in enumerate(header)}
     return cols.pop(time_channel), cols
+
+
+def _is_number(cell: str) -> bool:
+    try:
+        float(cell)
+        return True
+    except ValueError:
+        return False
 
 
 def _loadnpz(path):
