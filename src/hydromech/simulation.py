@@ -115,10 +115,11 @@ def _simulate_fast(path, start_time, stop_time, start_values, output, input, out
     try:
         fmu = instantiate_fmu(unzipdir, md, "CoSimulation", logger=logger)
         fmu.setupExperiment(tolerance=tolerance, startTime=start_time, stopTime=stop_time)
-        start_values = dict(start_values)
-        apply_start_values(fmu, md, start_values, settable=settable_in_instantiated)
+        start_values = apply_start_values(fmu, md, dict(start_values),
+                                          settable=settable_in_instantiated)
         fmu.enterInitializationMode()
-        apply_start_values(fmu, md, start_values, settable=settable_in_initialization_mode)
+        start_values = apply_start_values(fmu, md, start_values,
+                                          settable=settable_in_initialization_mode)
         if start_values:
             raise SimulationError("start values could not be set: " + ", ".join(start_values))
         inp = Input(fmu=fmu, modelDescription=md, signals=input)
@@ -130,9 +131,7 @@ def _simulate_fast(path, start_time, stop_time, start_values, output, input, out
         for vrs, _values, _order, _der, table, _setter in (inp.continuous if input is not None
                                                            else ()):
             in_vr += list(vrs)
-            rows.append(np.array([inp.interpolate(time=t, t=inp.t, table=table,
-                                                  after_event=True)[0].ravel()
-                                  for t in times[:-1]]).reshape(len(times) - 1, len(vrs)))
+            rows.append(_interpolate(np.asarray(inp.t, float), table, times[:-1]))
         values = np.ascontiguousarray(np.hstack(rows) if rows else np.zeros((len(times) - 1, 0)))
         out_vr = [variables[nm].valueReference for nm in names]
         out = np.zeros((len(times), len(out_vr)))
@@ -165,6 +164,23 @@ def _simulate_fast(path, start_time, stop_time, start_values, output, input, out
     for j, nm in enumerate(names):
         result[nm] = out[:, j]
     return result
+
+
+def _interpolate(t, table, times):
+    """fmpy's Input.interpolate (continuous, no time events) at all ``times`` at once, with
+    the same arithmetic: the end values held, w0 v0 + w1 v1 in between.  (len(times), rows)."""
+    table = np.asarray(table, float)
+    if t.size < 2:
+        return np.tile(table[:, 0], (len(times), 1))
+    i = np.searchsorted(t, times)
+    inside = (i > 0) & (i < t.size)
+    j = np.clip(i - 1, 0, t.size - 2)
+    t0, t1 = t[j], t[j + 1]
+    w0 = (t1 - times) / (t1 - t0)
+    w1 = 1 - w0
+    v = w0 * table[:, j] + w1 * table[:, j + 1]
+    v = np.where(inside, v, np.where(i == 0, table[:, :1], table[:, -1:]))
+    return v.T
 
 
 def _text(s) -> str:

@@ -8,12 +8,14 @@ No simplify() is called: the expressions are printed as the compiler left them.
 """
 from __future__ import annotations
 
+import functools
 import hashlib
 import math
 import uuid
 from dataclasses import dataclass, field
 
 import sympy as sp
+from sympy.simplify.cse_main import tree_cse
 
 from ..compiler.events import is_mode, mode_index
 from ..compiler.model import CompiledModel
@@ -38,14 +40,6 @@ _MATH_CONSTANTS = [f"#ifndef {n}\n#define {n} {v!r}\n#endif" for n, v in {
     "M_SQRT1_2": math.sqrt(0.5)}.items()]
 
 
-def fmi_name(sym) -> str:
-    """The FMI name of a variable: der(der(x)) is written der(x,2), as the structured naming
-    convention of FMI 2.0 requires."""
-    from ..core.variables import der_order
-    base, n = der_order(sym)
-    return f"der({base.name},{n})" if n > 1 else sym.name
-
-
 def _c_string(s: str) -> str:
     return '"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'
 
@@ -56,6 +50,15 @@ def _c_double(x: float) -> str:
     if math.isinf(x):
         return "INFINITY" if x > 0 else "-INFINITY"
     return repr(float(x))
+
+
+def fmi_name(name: str) -> str:
+    """The FMI 2.0 structured name of a variable: a repeated derivative der(der(x)), which index
+    reduction makes, is written der(x,2) - the only form the naming convention allows."""
+    base, n = name, 0
+    while base.startswith("der(") and base.endswith(")"):
+        base, n = base[4:-1], n + 1
+    return name if n < 2 else f"der({base},{n})"
 
 
 @dataclass
@@ -97,9 +100,13 @@ def layout(model: CompiledModel) -> Layout:
 class _Emitter:
     """Accumulates C lines, with a printer whose name map grows with the temporaries."""
 
-    def __init__(self, names):
+    def __init__(self, names, large=False):
         self.names = dict(names)
         self.printer = ModelPrinter(self.names)
+        self.large = large
+        self.cuts: list[int] = []   # line counts after which no temporary is live
+        if large:                   # print sums in sympy's internal order: 3x faster
+            self.printer._settings["order"] = "none"
         self.lines: list[str] = []
         self._n = 0
 
@@ -112,13 +119,44 @@ class _Emitter:
     def c(self, expr) -> str:
         return self.printer.doprint_expr(expr)
 
+    #: longest list given to one sympy cse(): its search for common sums and products is
+    #: quadratic in the list, and a large model's dependency level holds independent
+    #: expressions of many components that share nothing worth finding
+    CSE_BATCH = 200
+
     def assign(self, pairs, declare=False, indent="    "):
-        """Emit ``target = expr`` for (target C string, expr) pairs, with one joint CSE."""
+        """Emit ``target = expr`` for (target C string, expr) pairs, with one joint CSE (per
+        batch of CSE_BATCH pairs)."""
+        if not self.large:
+            for k in range(0, len(pairs), self.CSE_BATCH):
+                self._assign(pairs[k:k + self.CSE_BATCH], declare, indent)
+            return
+        # large models: smaller batches (by number of symbols too), so that hm_eval can be
+        # split between them into functions a compiler digests quickly
+        batch, weight = [], 0
+        for tgt, e in pairs:
+            batch.append((tgt, e))
+            weight += 1 + len(getattr(e, "free_symbols", ()))
+            if len(batch) >= self.CSE_BATCH // 4 or weight > 400:
+                self._assign(batch, declare, indent)
+                batch, weight = [], 0
+                if not declare:
+                    self.cuts.append(len(self.lines))
+        self._assign(batch, declare, indent)
+        if not declare:
+            self.cuts.append(len(self.lines))
+
+    def _assign(self, pairs, declare, indent):
         if not pairs:
             return
         exprs = [sp.sympify(e) for _, e in pairs]
-        repl, reduced = sp.cse(exprs, symbols=iter(self.tmp() for _ in iter(int, 1)),
-                               optimizations=None, order="none")
+        symbols = iter(self.tmp() for _ in iter(int, 1))
+        if self.large:
+            # repeated subtrees only: sympy's further search for sums and products sharing
+            # some of their terms (opt_cse) costs more than the rest of code generation
+            repl, reduced = tree_cse(exprs, symbols, {}, "none")
+        else:
+            repl, reduced = sp.cse(exprs, symbols=symbols, optimizations=None, order="none")
         for s, e in repl:
             self.lines.append(f"{indent}const double {s.name} = {self.c(e)};")
         for (tgt, _), e in zip(pairs, reduced):
@@ -135,6 +173,43 @@ def _partial(expr, s):
                   if table_data(int(f.args[0]))[2] != "cosine"}
         back = {d: f for f, d in frozen.items()}
         return sp.diff(expr.xreplace(frozen), s).xreplace(back)
+
+
+class _DotTables:
+    """Long constant-coefficient sums (a modal structure's coordinates, forces and their
+    combinations) as tables: ``c_1 x_1 + ... + c_n x_n + rest`` becomes ``hm_dot(n, c, i, r) +
+    rest`` with static arrays c (coefficients) and i (value references).  In large models
+    these sums are most of hm_eval, and a table costs the C compiler nothing."""
+    MIN_TERMS = 16
+
+    def __init__(self, names, vr):
+        self.names, self.vr = names, vr
+        self.lines = ["/* sum of c[j] r[i[j]] over j < n */",
+                      "static double hm_dot(int n, const double *c, const int *i, const double *r)",
+                      "{", "    double s = 0.0;", "    int j;",
+                      "    for (j = 0; j < n; ++j) s += c[j] * r[i[j]];", "    return s;", "}",
+                      ""]
+        self.n = 0
+
+    def split(self, expr, em):
+        if not isinstance(expr, sp.Add) or len(expr.args) < self.MIN_TERMS:
+            return expr
+        lin, rest = [], []
+        for a in expr.args:
+            c, x = a.as_coeff_Mul()
+            if c.is_Number and x in self.vr:
+                lin.append((float(c), self.vr[x]))
+            else:
+                rest.append(a)
+        if len(lin) < self.MIN_TERMS:
+            return expr
+        k = self.n
+        self.n += 1
+        self.lines += [f"static const double hm_dc_{k}[] = {{{', '.join(repr(c) for c, _ in lin)}}};",
+                       f"static const int hm_di_{k}[] = {{{', '.join(str(i) for _, i in lin)}}};"]
+        sym = sp.Symbol(f"_dot{k}", real=True)
+        em.names[sym] = f"hm_dot({len(lin)}, hm_dc_{k}, hm_di_{k}, r)"
+        return sp.Add(sym, *rest)
 
 
 def _levels(model, known):
@@ -196,8 +271,13 @@ def _esc(s):
     return s.replace("\\", "\\\\").replace('"', "'").replace("%", "%%")
 
 
-def generate(model: CompiledModel) -> ModelInfo:
-    """Generate model.c and the FMU variable table for ``model``."""
+def generate(model: CompiledModel, jacobian: str = "auto") -> ModelInfo:
+    """Generate model.c and the FMU variable table for ``model``.
+
+    jacobian: 'unrolled', 'vector' (sparse tangent vectors, for large models) or 'auto'
+    (vector when the unrolled form would exceed sparse_jacobian.UNROLLED_LIMIT products)."""
+    if jacobian not in ("auto", "unrolled", "vector"):
+        raise ValueError(f"jacobian must be 'auto', 'unrolled' or 'vector', not {jacobian!r}")
     lay = layout(model)
     names = {s: f"r[{lay.vr[s]}]" for s in lay.order}
     names[time] = "t"
@@ -205,32 +285,60 @@ def generate(model: CompiledModel) -> ModelInfo:
         names[sp.Symbol(f"__mode_{k}", real=True)] = f"((double)modes[{k}])"
     known = set(model.params) | set(model.states) | set(model.inputs) | {RTOL}
     levels = _levels(model, known)
+    # hm_jacobian: unrolled forward mode (one expression per nonzero entry) unless that
+    # expansion would be huge; then sparse tangent vectors (codegen/sparse_jacobian.py), the
+    # same derivatives as partials and a table.  Such large models also print faster.
+    from . import sparse_jacobian as sj
+    vector = jacobian == "vector" or (jacobian == "auto"
+                                      and sj.unrolled_size(model) > sj.UNROLLED_LIMIT)
+    emitter = functools.partial(_Emitter, large=vector)
 
     # ---- hm_eval -------------------------------------------------------------------------
-    em = _Emitter(names)
+    dots = _DotTables(names, lay.vr) if vector else None
+    em = emitter(names)
     max_work = 1
+    eval_cuts = []             # places where hm_eval may be split (no temporary crosses them)
     for lvl in sorted(set(levels)):
         idx = [i for i, l in enumerate(levels) if l == lvl]
-        em.assign([(names[model.blocks[i].unknowns[0]], model.blocks[i].solution)
+        em.assign([(names[model.blocks[i].unknowns[0]],
+                    dots.split(model.blocks[i].solution, em) if dots else model.blocks[i].solution)
                    for i in idx if model.blocks[i].explicit])
+        eval_cuts.append(len(em.lines))
         for i in idx:
             b = model.blocks[i]
             if not b.explicit:
                 _newton_block(em, b, lay, model, i)
+                eval_cuts.append(len(em.lines))
                 max_work = max(max_work, len(b.unknowns) ** 2 + 2 * len(b.unknowns))
     em.assign([(names[a], e) for a, e in model.aliases.items()])
-    eval_body = em.lines
+    limit = MAX_FUNCTION_CHARS if vector else None
+    helpers, eval_body = _split_function(
+        "hm_eval", "hm_ctx *ctx, double t, double *r, const int *modes", "ctx, t, r, modes",
+        em.lines, eval_cuts + em.cuts, limit=limit)
+    if dots and dots.n:
+        helpers = dots.lines + helpers
 
     # ---- hm_event_indicators ------------------------------------------------------------
-    em_z = _Emitter(names)
+    em_z = emitter(names)
     em_z.assign([(f"z[{k}]", z) for k, z in enumerate(model.indicators)])
 
     # ---- hm_jacobian: forward mode along the blocks ---------------------------------------
-    jac_body, deps, work_j = _jacobian(model, lay, names, levels)
+    if vector:
+        tables, prologue, jac_lines, jac_cuts, deps, work_j = sj.vector_jacobian(
+            model, lay, names, levels, emitter, _partial)
+        # partials and tangents live in ctx->work, so the body splits at any dependency level
+        more, jac_body = _split_function(
+            "hm_jacobian", "hm_ctx *ctx, double t, const double *r, const int *modes, double *J",
+            "ctx, t, r, modes, J", jac_lines, jac_cuts, prologue=[prologue], limit=limit)
+        helpers += tables + more
+    else:
+        jac_body, deps, work_j = _jacobian(model, lay, names, levels)
     max_work = max(max_work, work_j)
 
     info = _model_info(model, lay, deps)
-    src = _render(model, lay, info, eval_body, em_z.lines, jac_body, max_work)
+    if vector:
+        info.model_cflags = LARGE_MODEL_CFLAGS
+    src = _render(model, lay, info, eval_body, em_z.lines, jac_body, max_work, helpers)
     info.model_c = src
     digest = hashlib.sha1(src.encode()).hexdigest()
     info.guid = "{" + str(uuid.UUID(digest[:32])) + "}"
@@ -371,33 +479,39 @@ def _model_info(model, lay, deps) -> ModelInfo:
         kind = lay.kind[sym]
         if sym in model.params:
             p: ParamInfo = model.params[sym]
-            svars.append(ScalarVariable(fmi_name(sym), lay.vr[sym], "parameter", "fixed", "exact",
+            svars.append(ScalarVariable(sym.name, lay.vr[sym], "parameter", "fixed", "exact",
                                         p.value, p.unit, p.description, p.min, p.max))
             continue
         if sym is RTOL:
-            svars.append(ScalarVariable(fmi_name(sym), lay.vr[sym], "parameter", "fixed", "exact",
+            svars.append(ScalarVariable(sym.name, lay.vr[sym], "parameter", "fixed", "exact",
                                         DEFAULT_RTOL, "", "relative tolerance of the embedded "
                                         "Co-Simulation solver", 1e-14, 1e-1))
             continue
         info: VarInfo = model.var_info.get(sym) or VarInfo(sym)
         if kind == "state":
-            sv = ScalarVariable(fmi_name(sym), lay.vr[sym], "local", "continuous", "exact",
+            sv = ScalarVariable(sym.name, lay.vr[sym], "local", "continuous", "exact",
                                 info.start, info.unit, info.description, nominal=info.nominal)
         elif kind == "derivative":
             base = sym.name[4:-1]
-            sv = ScalarVariable(fmi_name(sym), lay.vr[sym], "local", "continuous", "calculated",
+            sv = ScalarVariable(sym.name, lay.vr[sym], "local", "continuous", "calculated",
                                 None, info.unit, info.description or f"derivative of {base}",
                                 derivative=state_vr[model.states[[str(s) for s in model.states].index(base)]])
         elif kind == "input":
-            sv = ScalarVariable(fmi_name(sym), lay.vr[sym], "input", "continuous", None,
+            sv = ScalarVariable(sym.name, lay.vr[sym], "input", "continuous", None,
                                 info.start, info.unit, info.description, nominal=info.nominal)
         elif kind == "output":
-            sv = ScalarVariable(fmi_name(sym), lay.vr[sym], "output", "continuous", "calculated",
+            sv = ScalarVariable(sym.name, lay.vr[sym], "output", "continuous", "calculated",
                                 None, info.unit, info.description)
         else:
-            sv = ScalarVariable(fmi_name(sym), lay.vr[sym], "local", "continuous", "calculated",
+            sv = ScalarVariable(sym.name, lay.vr[sym], "local", "continuous", "calculated",
                                 None, info.unit, info.description)
+        if kind != "input":
+            # a declared range (a chamber volume > 0, a pressure above vacuum) is checked by the
+            # runtime at every accepted step: leaving it is a failed step, not a result
+            sv.min, sv.max = info.min, info.max
         svars.append(sv)
+    for sv in svars:
+        sv.name = fmi_name(sv.name)
     return ModelInfo(model_name=model.name, guid="", description=model.description,
                      variables=svars, states=[lay.vr[x] for x in model.states],
                      derivatives=[lay.vr[der(x)] for x in model.states],
@@ -407,7 +521,44 @@ def _model_info(model, lay, deps) -> ModelInfo:
                      dependencies=deps)
 
 
-def _render(model, lay, info, eval_body, z_body, jac_body, max_work) -> str:
+#: compiler flags for the model.c of a large model: gcc -O2 spends twice -O1's time on its
+#: straight-line code (which -O1 already schedules and allocates well)
+LARGE_MODEL_CFLAGS = ("-O1",)
+
+#: characters per function above which hm_eval and a vector-mode hm_jacobian of a large model
+#: are split into static helpers: optimising compilers take time superlinear in the length of
+#: a function (their alias analysis of the stores and loads through r[])
+MAX_FUNCTION_CHARS = 8000
+
+
+def _split_function(name, params, args, lines, cuts, prologue=(), limit=None):
+    """(helper function lines, body lines): ``lines`` as they are when ``limit`` is None or
+    they are shorter, else cut at the given line indices (where no temporary is live) into
+    static ``<name>_part<k>(params)`` functions of about ``limit`` characters, each starting
+    with ``prologue``, called in order from the body."""
+    if limit is None or sum(len(x) for x in lines) <= limit:
+        return [], list(prologue) + list(lines)
+    chunks, start, size = [], 0, 0
+    ends = sorted({c for c in cuts if 0 < c < len(lines)}) + [len(lines)]
+    prev = 0
+    for c in ends:
+        seg = sum(len(x) for x in lines[prev:c])
+        if size and size + seg > limit:
+            chunks.append(lines[start:prev])
+            start, size = prev, 0
+        size += seg
+        prev = c
+    chunks.append(lines[start:])
+    helpers, body = [], []
+    void = " ".join(f"(void){a.strip()};" for a in args.split(","))
+    for k, chunk in enumerate(c for c in chunks if c):
+        helpers += [f"static int {name}_part{k}({params})", "{", f"    {void}", *prologue, *chunk,
+                    "    return HM_OK;", "}", ""]
+        body.append(f"    if ({name}_part{k}({args}) != HM_OK) return HM_FAIL;")
+    return helpers, body
+
+
+def _render(model, lay, info, eval_body, z_body, jac_body, max_work, helpers=()) -> str:
     nr = len(lay.order)
     params = [s for s in lay.order if lay.kind[s] == "parameter"]
     start = []
@@ -459,7 +610,8 @@ def _render(model, lay, info, eval_body, z_body, jac_body, max_work) -> str:
         f"const int hm_n_work = {max_work};",
         f"const int hm_vr_rtol = {lay.vr[RTOL]};",
         arr("double", "hm_start", start, _c_double),
-        "const char *const hm_names[] = {" + ", ".join(_c_string(fmi_name(s)) for s in lay.order) + "};",
+        "const char *const hm_names[] = {" + ", ".join(_c_string(fmi_name(s.name))
+                                                       for s in lay.order) + "};",
         arr("int", "hm_states", info.states),
         arr("int", "hm_ders", info.derivatives),
         arr("double", "hm_nominal", nominal, _c_double),
@@ -469,6 +621,7 @@ def _render(model, lay, info, eval_body, z_body, jac_body, max_work) -> str:
         arr("double", "hm_param_min", pmin, _c_double),
         arr("double", "hm_param_max", pmax, _c_double),
         "",
+        *helpers,
         "int hm_eval(hm_ctx *ctx, double t, double *r, const int *modes)",
         "{",
         "    (void)ctx; (void)t; (void)r; (void)modes;",

@@ -32,6 +32,20 @@ class ModelPrinter(C99CodePrinter):
         if e.is_Integer and -4 <= e <= -2:
             base = self.parenthesize(b, 100)
             return "(1.0/(" + "*".join([base] * int(-e)) + "))"
+        if e.is_Rational and e.q in (2, 4) and abs(e) < 3 and e != sp.S.Half:
+            # quarter and half powers (a regularised orifice's (dp^2 + dp_lam^2)^(-1/4) and
+            # its derivatives) through sqrt, several times faster than pow, within an ulp
+            base = self._print(b)
+            n, rest = int(abs(e)), abs(e) - int(abs(e))
+            factors = [f"({base})"] * n
+            if rest == sp.Rational(1, 4):
+                factors.append(f"sqrt(sqrt({base}))")
+            elif rest == sp.Rational(1, 2):
+                factors.append(f"sqrt({base})")
+            elif rest == sp.Rational(3, 4):
+                factors += [f"sqrt({base})", f"sqrt(sqrt({base}))"]
+            value = "*".join(factors)
+            return f"({value})" if e > 0 else f"(1.0/({value}))"
         return super()._print_Pow(expr)
 
     def _print_Table(self, expr):

@@ -44,27 +44,31 @@ def eliminate_aliases(flat: FlatModel) -> FlatModel:
     while True:
         differentiated = {s for eq in equations for s in eq.expr.free_symbols if is_der(s)}
         states = {der_order(d)[0] for d in differentiated}
-        subs, kept, touched = {}, [], set()
+        # Within a round a variable is dropped at most once and a dropped variable is never
+        # kept by another alias, so the substitution is not transitive; many variables may be
+        # dropped in favour of the same kept one (a connection set of n connectors thus goes in
+        # one round, not n).
+        subs, kept, dropped, keeping = {}, [], set(), set()
         for eq in equations:
-            # one substitution per variable per round keeps the substitution non-transitive
-            found = None if touched & eq.expr.free_symbols else _alias_pair(eq.expr, variables)
-            if found is None:
+            found = _alias_pair(eq.expr, variables)
+            if found is None or found[0] in dropped or found[1] in dropped:
                 kept.append(eq)
                 continue
             a, b, sign, value = found
             if b is None:
-                if a in flat.inputs or a in states:
+                if a in flat.inputs or a in states or a in keeping:
                     kept.append(eq)           # inputs and states keep their own storage
                     continue
                 subs[a] = value
-                touched.add(a)
+                dropped.add(a)
                 continue
             keep, drop = _choose(a, b, variables, states, flat)
-            if drop is None:
+            if drop is None or drop in keeping:
                 kept.append(eq)
                 continue
             subs[drop] = sign * keep
-            touched.update((a, b))
+            dropped.add(drop)
+            keeping.add(keep)
         if not subs:
             break
         full = dict(subs)

@@ -14,6 +14,7 @@ import networkx as nx
 import sympy as sp
 
 from ..core.errors import ModelError
+from .flat import partials
 from .structure import unknowns_of
 
 
@@ -87,9 +88,11 @@ def _make_block(unknowns, eqs) -> Block:
     origins = [e.origin for e in eqs]
     if len(unknowns) == 1:
         v, r = unknowns[0], residuals[0]
-        c = sp.diff(r, v)
+        c = partials(r, [v]).get(v, sp.Integer(0))
         if c != 0 and v not in c.free_symbols:
-            sol = -r.xreplace({v: 0}) / c
+            r0 = r.xreplace({v: sp.Integer(0)})
+            # -r0 / c, without negating a long sum twice when c = +-1
+            sol = r0 if c == -1 else -r0 if c == 1 else -r0 / c
             return Block(unknowns, residuals, origins, solution=sol, linear=True)
         return Block(unknowns, residuals, origins, linear=False)
     uset = set(unknowns)

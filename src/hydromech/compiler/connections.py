@@ -7,23 +7,62 @@ output, every input equal to it.
 """
 from __future__ import annotations
 
+from contextlib import contextmanager
+
 import networkx as nx
 import sympy as sp
+from sympy.core import relational
 
 from ..core.connectors import Connector, RealInput
 from ..core.errors import ModelError
 from .flat import Equation, FlatModel
 
 
+#: a right-hand side with more terms than this is not negated to form the residual
+LONG_SUM = 8
+
+
 def _as_residual(eq, origin):
     if isinstance(eq, sp.Equality):
-        return eq.lhs - eq.rhs
+        lhs, rhs = eq.lhs, eq.rhs
+        # 0 = rhs - lhs for ``x = <long sum>``: sympy rebuilds every term of a negated sum,
+        # here and again when the BLT pass solves the equation for x
+        if (isinstance(rhs, sp.Add) and len(rhs.args) > LONG_SUM
+                and len(sp.Add.make_args(lhs)) < len(rhs.args)):
+            return rhs - lhs
+        return lhs - rhs
     if isinstance(eq, (bool, sp.logic.boolalg.BooleanAtom)):
         raise ModelError(f"{origin}: an equation evaluated to {eq}; write Eq(lhs, rhs)")
     try:
         return sp.sympify(eq)
     except (sp.SympifyError, TypeError):
         raise ModelError(f"{origin}: {eq!r} is not an equation") from None
+
+
+@contextmanager
+def structural_equalities():
+    """While active, ``Eq(lhs, rhs)`` decides only what needs no algebra: True when both sides
+    are the same expression, True/False when both are numbers; any other equation stays an
+    equation.
+
+    sympy's full test (``is_eq``) forms lhs - rhs, brings it over a common denominator and
+    queries the assumptions of every subexpression, which for the long sums of a large model (a
+    modal structure's force balance, a valve's regularised orifices) costs more than the rest of
+    flattening together, and only ever answers 'undecided' for a physical equation."""
+    original = relational.is_eq
+
+    def is_eq(lhs, rhs, assumptions=None):
+        if lhs == rhs:
+            return True
+        if lhs.is_number and rhs.is_number:
+            return original(lhs, rhs, assumptions)
+        return None
+
+    relational.is_eq = is_eq
+    try:
+        yield
+    finally:
+        relational.is_eq = original
 
 
 def flatten(system) -> FlatModel:
@@ -42,7 +81,8 @@ def flatten(system) -> FlatModel:
     for comp in system.components.values():
         origin = f"component '{comp.name}' ({type(comp).__name__})"
         try:
-            eqs = comp.equations()
+            with structural_equalities():
+                eqs = comp.equations()
         except ModelError:
             raise
         except Exception as exc:  # a bug in a user component: say whose

@@ -60,11 +60,41 @@ class FlatModel:
         return "\n".join(lines)
 
 
+def partials(expr: sp.Expr, symbols) -> dict:
+    """{s: d expr / d s} for every symbol s of ``symbols`` that ``expr`` contains (the same
+    expressions as ``sp.diff(expr, s)``).  A sum is differentiated term by term, each term only
+    by the symbols it contains, so the cost grows with the size of ``expr`` rather than with
+    its size times its number of symbols."""
+    wanted = expr.free_symbols & set(symbols)
+    if not isinstance(expr, sp.Add):
+        return {s: _diff_term(expr, s) for s in wanted}
+    terms: dict = {}
+    for a in expr.args:
+        for s in a.free_symbols & wanted:
+            terms.setdefault(s, []).append(a)
+    return {s: sp.Add(*[_diff_term(a, s) for a in args]) for s, args in terms.items()}
+
+
+def _diff_term(term, s):
+    """sp.diff(term, s), short-cut for the commonest terms of a model: s itself and a product
+    in which s is a plain factor (c * s), whose derivative is the product of the other factors
+    (what sympy's product rule returns too, after far more work)."""
+    if term == s:
+        return sp.Integer(1)
+    if isinstance(term, sp.Mul):
+        factors = term.args
+        with_s = [f for f in factors if f.has(s)]
+        if len(with_s) == 1 and with_s[0] == s:
+            return sp.Mul(*[f for f in factors if f is not with_s[0]])
+    return sp.diff(term, s)
+
+
 def time_derivative(expr: sp.Expr, varset) -> sp.Expr:
     """d/dt of ``expr`` where the symbols in ``varset`` (and derivative symbols) vary in time:
     sum over v of d expr/d v * der(v), plus the explicit time dependence."""
-    out = sp.diff(expr, time) if expr.has(time) else sp.Integer(0)
-    for s in expr.free_symbols:
-        if s in varset or (isinstance(s, sp.Symbol) and is_der(s)):
-            out += sp.diff(expr, s) * der(s)
-    return out
+    varying = {s for s in expr.free_symbols
+               if s in varset or (isinstance(s, sp.Symbol) and is_der(s))}
+    if expr.has(time):
+        varying.add(time)
+    terms = [d if s is time else d * der(s) for s, d in partials(expr, varying).items()]
+    return sp.Add(*terms)

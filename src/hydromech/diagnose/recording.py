@@ -160,7 +160,8 @@ def load_recording(path, *, units: dict | None = None, time_channel: str = "time
     ({channel: unit name, e.g. 'bar'}) to SI.  Uneven sampling is resampled with a warning."""
     path = os.fspath(path)
     if not os.path.isfile(path):
-        raise RecordingError(f"recording {path} {'is not a file' if os.path.exists(path) else 'does not exist'}")
+        what = "is not a file" if os.path.exists(path) else "does not exist"
+        raise RecordingError(f"recording {path} {what}")
     ext = os.path.splitext(path)[1].lower()
     if ext == ".csv":
         time, channels = _read_csv(path, time_channel)

@@ -45,3 +45,6 @@ class ModelInfo:
     # depends on.  Missing key: depends on everything.
     dependencies: dict[int, list[int]] = field(default_factory=dict)
     default_experiment: dict[str, float] = field(default_factory=dict)  # startTime, stopTime, tolerance, stepSize
+    # extra C compiler flags for model.c alone (the code generator asks for -O1 on large
+    # models, whose straight-line code -O2 optimises slowly for little gain)
+    model_cflags: tuple[str, ...] = ()

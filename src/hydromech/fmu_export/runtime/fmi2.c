@@ -3,7 +3,11 @@
  *
  * Every function checks its instance pointer and the state it is called in first; a call in the
  * wrong state, with a bad value reference or a bad argument returns fmi2Error with a logged
- * message and leaves the instance as it was, so an importer can recover.  A failure of the model
+ * message and leaves the instance as it was, so an importer can recover.  The pointer is looked
+ * up in the registry of live instances (instance.c) before it is touched: NULL, a freed
+ * instance (also a second fmi2FreeInstance) or a foreign pointer is fmi2Error without a message,
+ * as there is no logger to give it to.  FMU states are registered likewise and freed with the
+ * instance that made them.  A failure of the model
  * itself during initialization or at an event moves the instance to the error state; a failed
  * integration in fmi2DoStep returns fmi2Discard (state stepFailed), with the reason logged. */
 #include <math.h>
@@ -35,6 +39,8 @@ enum { FOR_BOTH, FOR_ME, FOR_CS };
 /* Tolerance [relative to max(1, |t|)] within which fmi2DoStep's currentCommunicationPoint is
  * taken to be the FMU's time: masters compute it by adding step sizes, which rounds. */
 #define COMM_POINT_TOL 1e-9
+/* Overshoot of stopTime [relative to max(1, |stopTime|)] still taken as landing on it. */
+#define STOP_TIME_TOL 1e-8
 
 static const char *state_name(int state)
 {
@@ -61,11 +67,13 @@ static int var_kind(fmi2ValueReference vr)
     return (vr < (fmi2ValueReference)hm_n_var_kind) ? hm_var_kind[vr] : HM_VAR_CALCULATED;
 }
 
-/* The common entry check: a live instance of the right interface type in an allowed state. */
+/* The common entry check: a live instance of the right interface type in an allowed state.
+ * A pointer that is not a live instance of this binary (NULL, freed, foreign) is refused before
+ * it is dereferenced; there is no logger to tell it to. */
 static hm_instance *enter(fmi2Component c, const char *fname, int mask, int interface)
 {
     hm_instance *inst = (hm_instance *)c;
-    if (!inst || inst->magic != HM_MAGIC) return NULL;   /* nothing to log with */
+    if (!hm_live_has(c, HM_LIVE_INSTANCE) || inst->magic != HM_MAGIC) return NULL;
     hm_log(inst, fmi2OK, HM_LOG_CALLS, "%s", fname);
     if (interface == FOR_ME && inst->type != fmi2ModelExchange) {
         hm_log(inst, fmi2Error, HM_LOG_ERROR, "%s is a Model Exchange function, but this instance "
@@ -158,6 +166,10 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
         return NULL;
     }
     inst = hm_instance_new(instanceName, fmuType, functions, loggingOn);
+    if (inst && hm_live_add(inst, HM_LIVE_INSTANCE, NULL) != HM_OK) {
+        hm_instance_free(inst);
+        inst = NULL;
+    }
     if (!inst) {
         hm_log(&tmp, fmi2Error, HM_LOG_ERROR, "fmi2Instantiate: out of memory");
         return NULL;
@@ -167,10 +179,17 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     return inst;
 }
 
+static void snapshot_free(void *s);
+
 void fmi2FreeInstance(fmi2Component c)
 {
     hm_instance *inst = enter(c, "fmi2FreeInstance", ALL_STATES, FOR_BOTH);
-    if (inst) hm_instance_free(inst);
+    void *s;
+    if (!inst) return;
+    /* "frees all the allocated memory" (FMI 2.0, 2.1.5): the FMU states it made included */
+    while ((s = hm_live_pop_owned(inst, HM_LIVE_STATE)) != NULL) snapshot_free(s);
+    hm_live_remove(inst);
+    hm_instance_free(inst);
 }
 
 fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories,
@@ -268,7 +287,8 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c)
         inst->state = HM_ST_ERROR;
         return fmi2Error;
     }
-    if (hm_update_modes(inst, inst->time, &changed) != HM_OK) {
+    if (hm_update_modes(inst, inst->time, &changed) != HM_OK
+        || hm_check_bounds(inst, inst->time) != HM_OK) {
         hm_log(inst, fmi2Error, HM_LOG_ERROR, "fmi2ExitInitializationMode: %s", inst->err);
         inst->state = HM_ST_ERROR;
         return fmi2Error;
@@ -370,9 +390,11 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
                    state_name(inst->state));
             return fmi2Error;
         }
-        if (isnan(value[i])) {
-            hm_log(inst, fmi2Error, HM_LOG_ERROR, "fmi2SetReal: value for %s (vr %u) is NaN",
-                   var_name(vr[i]), vr[i]);
+        /* inf is no more a parameter, input or state than NaN: it only turns up later as a
+         * NaN somewhere else, far from the call that caused it */
+        if (!isfinite(value[i])) {
+            hm_log(inst, fmi2Error, HM_LOG_ERROR, "fmi2SetReal: value for %s (vr %u) is %g; "
+                   "values must be finite", var_name(vr[i]), vr[i], value[i]);
             return fmi2Error;
         }
         /* Before initialization ends the range is checked once, in fmi2ExitInitializationMode;
@@ -475,13 +497,14 @@ static void snapshot_take(const hm_instance *inst, hm_snapshot *s)
     memcpy(s->modes, inst->modes, (size_t)hm_n_events * sizeof(int));
 }
 
-static hm_snapshot *snapshot_new(void)
+/* A new FMU state, registered as owned by inst (fmi2FreeInstance frees what is left of them). */
+static hm_snapshot *snapshot_new(hm_instance *inst)
 {
     hm_snapshot *s = (hm_snapshot *)calloc(1, sizeof(hm_snapshot));
     if (!s) return NULL;
     s->r = (double *)calloc((size_t)(hm_n_reals > 0 ? hm_n_reals : 1), sizeof(double));
     s->modes = (int *)calloc((size_t)(hm_n_events > 0 ? hm_n_events : 1), sizeof(int));
-    if (!s->r || !s->modes) {
+    if (!s->r || !s->modes || hm_live_add(s, HM_LIVE_STATE, inst) != HM_OK) {
         free(s->r); free(s->modes); free(s);
         return NULL;
     }
@@ -489,9 +512,18 @@ static hm_snapshot *snapshot_new(void)
     return s;
 }
 
+/* Free an FMU state that is no longer registered. */
+static void snapshot_free(void *p)
+{
+    hm_snapshot *s = (hm_snapshot *)p;
+    s->magic = 0;
+    free(s->r); free(s->modes); free(s);
+}
+
 static int bad_snapshot(hm_instance *inst, const char *fname, const hm_snapshot *s)
 {
-    if (s && s->magic == SNAPSHOT_MAGIC) return 0;
+    /* looked up, not dereferenced: a freed state or a foreign pointer is simply not found */
+    if (hm_live_has(s, HM_LIVE_STATE) && s->magic == SNAPSHOT_MAGIC) return 0;
     hm_log(inst, fmi2Error, HM_LOG_ERROR, "%s: the FMU state pointer is not a state of model '%s'",
            fname, hm_model_name);
     return 1;
@@ -505,7 +537,7 @@ fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
     if (!inst || null_arg(inst, "fmi2GetFMUstate", "FMUstate", FMUstate)) return fmi2Error;
     s = (hm_snapshot *)*FMUstate;   /* non-NULL: a previous state to overwrite */
     if (s && bad_snapshot(inst, "fmi2GetFMUstate", s)) return fmi2Error;
-    if (!s && !(s = snapshot_new())) {
+    if (!s && !(s = snapshot_new(inst))) {
         hm_log(inst, fmi2Error, HM_LOG_ERROR, "fmi2GetFMUstate: out of memory");
         return fmi2Error;
     }
@@ -521,6 +553,20 @@ fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate)
     const int cs_steps = HM_ST_STEP_COMPLETE | HM_ST_STEP_FAILED;
 
     if (!inst || bad_snapshot(inst, "fmi2SetFMUstate", s)) return fmi2Error;
+    /* Past initialization nothing checks the parameters again: a state saved before
+     * fmi2ExitInitializationMode refused them must not bring them in through the back door. */
+    if (!(inst->state & (HM_ST_INSTANTIATED | HM_ST_INIT))) {
+        int i;
+        for (i = 0; i < hm_n_params; i++) {
+            double v = s->r[hm_params[i]];
+            if (!isfinite(v) || v < hm_param_min[i] || v > hm_param_max[i]) {
+                hm_log(inst, fmi2Error, HM_LOG_ERROR, "fmi2SetFMUstate: the state holds parameter "
+                       "%s = %g, outside its valid range [%g, %g]", hm_names[hm_params[i]], v,
+                       hm_param_min[i], hm_param_max[i]);
+                return fmi2Error;
+            }
+        }
+    }
     memcpy(inst->r, s->r, (size_t)hm_n_reals * sizeof(double));
     memcpy(inst->modes, s->modes, (size_t)hm_n_events * sizeof(int));
     inst->time = s->time;
@@ -543,8 +589,8 @@ fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
     if (!FMUstate || !*FMUstate) return fmi2OK;
     s = (hm_snapshot *)*FMUstate;
     if (bad_snapshot(inst, "fmi2FreeFMUstate", s)) return fmi2Error;
-    s->magic = 0;
-    free(s->r); free(s->modes); free(s);
+    hm_live_remove(s);
+    snapshot_free(s);
     *FMUstate = NULL;
     return fmi2OK;
 }
@@ -554,6 +600,12 @@ fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
  * (time, h, last successful time), 5 doubles of statistics, n_reals doubles, n_events ints. */
 #define SER_NU 8
 #define SER_ND 8
+
+/* A state this runtime can be in: exactly one of the HM_ST_* bits. */
+static int valid_state(unsigned st)
+{
+    return st != 0u && (st & (st - 1u)) == 0u && (st & (unsigned)ALL_STATES) == st;
+}
 
 static unsigned guid_hash(void)
 {
@@ -619,6 +671,7 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
     double d[SER_ND];
     const char *p = serializedState;
     hm_snapshot *s;
+    int i;
 
     if (!inst || null_arg(inst, "fmi2DeSerializeFMUstate", "serializedState", serializedState)
         || null_arg(inst, "fmi2DeSerializeFMUstate", "FMUstate", FMUstate))
@@ -637,9 +690,30 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
                "serialized state of model '%s' (GUID %s)", hm_model_name, hm_guid);
         return fmi2Error;
     }
+    /* The bytes come from outside: every field must be one this runtime could have written, or
+     * the state machine, the solver or a float-to-long conversion would act on garbage. */
+    for (i = 0; i < SER_ND; i++) {
+        if (!isfinite(d[i]) || (i >= 3 && !(d[i] >= 0.0 && d[i] <= 9.0e15))) break;
+    }
+    if (i < SER_ND || !valid_state(head[4]) || head[5] > 1u || d[1] < 0.0) {
+        hm_log(inst, fmi2Error, HM_LOG_ERROR, "fmi2DeSerializeFMUstate: the serialized state of "
+               "model '%s' is corrupt (its state, time, step size or statistics are invalid)",
+               hm_model_name);
+        return fmi2Error;
+    }
+    for (i = 0; i < hm_n_events; i++) {
+        int m;
+        memcpy(&m, p + (size_t)hm_n_reals * sizeof(double) + (size_t)i * sizeof(int), sizeof m);
+        if (m != 1 && m != -1) {
+            hm_log(inst, fmi2Error, HM_LOG_ERROR, "fmi2DeSerializeFMUstate: the serialized state "
+                   "of model '%s' is corrupt (mode %d of event indicator %d is not +1 or -1)",
+                   hm_model_name, m, i);
+            return fmi2Error;
+        }
+    }
     s = (hm_snapshot *)*FMUstate;
     if (s && bad_snapshot(inst, "fmi2DeSerializeFMUstate", s)) return fmi2Error;
-    if (!s && !(s = snapshot_new())) {
+    if (!s && !(s = snapshot_new(inst))) {
         hm_log(inst, fmi2Error, HM_LOG_ERROR, "fmi2DeSerializeFMUstate: out of memory");
         return fmi2Error;
     }
@@ -794,6 +868,12 @@ fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean noSetFMUStat
     *enterEventMode = fmi2False;
     *terminateSimulation = fmi2False;
     if ((status = refresh(inst, fname)) > fmi2Warning) return status;
+    if (hm_check_bounds(inst, inst->time) != HM_OK) {
+        /* the accepted point itself is invalid: no smaller step can help */
+        hm_log(inst, fmi2Error, HM_LOG_ERROR, "%s: %s", fname, inst->err);
+        inst->state = HM_ST_ERROR;
+        return fmi2Error;
+    }
     inst->stats.steps++;
     /* A safety net for integrators without root finding: an indicator that disagrees with its
      * mode at the end of a step asks for an event there. */
@@ -938,8 +1018,24 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
                "but the FMU is at t = %.17g s", tc, inst->time);
         return fmi2Error;
     }
+    if (!isfinite(tc + h)) {
+        hm_log(inst, fmi2Error, HM_LOG_ERROR, "fmi2DoStep: the step from t = %g s by %g s ends "
+               "at a time that is not finite", tc, h);
+        return fmi2Error;
+    }
+    /* "if the environment tries to compute past stopTime the FMU has to return fmi2Error"
+     * (FMI 2.0, fmi2SetupExperiment); a master's last step may overshoot by round-off. */
+    if (inst->stop_time_defined
+        && tc + h > inst->stop_time + STOP_TIME_TOL * (fabs(inst->stop_time) > 1.0
+                                                       ? fabs(inst->stop_time) : 1.0)) {
+        hm_log(inst, fmi2Error, HM_LOG_ERROR, "fmi2DoStep: the step from t = %.17g s to %.17g s "
+               "would pass stopTime = %.17g s set in fmi2SetupExperiment", tc, tc + h,
+               inst->stop_time);
+        return fmi2Error;
+    }
     inst->time = tc;
-    if (hm_solver_integrate(inst, tc + h) != HM_OK) {
+    if (hm_solver_integrate(inst, tc + h) != HM_OK
+        || hm_check_bounds(inst, inst->time) != HM_OK) {
         hm_log(inst, fmi2Discard, HM_LOG_DISCARD, "fmi2DoStep from t = %.17g s to %.17g s stopped "
                "at t = %.17g s: %s", tc, tc + h, inst->time, inst->err);
         inst->last_successful_time = inst->time;

@@ -46,6 +46,15 @@ extern const char *const hm_log_category_names[HM_N_LOG];
 #define HM_VAR_START         4   /* initial exact/approx non-parameter (e.g. a state): before init ends */
 extern const int hm_n_var_kind;          /* length of hm_var_kind[]; vrs beyond it are calculated */
 extern const signed char hm_var_kind[];
+/* The declared ranges (min/max of modelDescription.xml) of states and calculated variables,
+ * also generated into hm_variables.c: hm_bound_vr[k] must stay in [hm_bound_min[k],
+ * hm_bound_max[k]] (+-INFINITY where open).  Checked at every accepted step and communication
+ * point; leaving the range fails the step (a chamber volume through zero, a pressure below
+ * vacuum: the model is no longer valid, whatever the numbers say). */
+extern const int hm_n_bounds;
+extern const int hm_bound_vr[];
+extern const double hm_bound_min[];
+extern const double hm_bound_max[];
 
 typedef struct {
     long steps;        /* accepted integrator steps */
@@ -65,6 +74,9 @@ typedef struct {
     double *E;         /* iteration matrix I/(gamma h) - df/dx, nx*nx, LU-factored */
     int    *piv;
     double *zlo, *zhi, *zmid;  /* event indicators at the ends and inside of a root bracket */
+    long   *flips;     /* per indicator: mode changes at Co-Simulation events since
+                        * instantiation (hm_get_event_counts) */
+    int    *mode_before;
 } hm_solver;
 
 #define HM_MAGIC 0x484d4931u      /* "HMI1": catches pointers that are not (or no longer) ours */
@@ -92,6 +104,20 @@ typedef struct {
     char       err[1024];        /* why the last failing helper failed */
 } hm_instance;
 
+/* instance.c: the registry of live objects.  Every instance and FMU state this binary hands
+ * out is registered until it is freed; the FMI functions look a pointer up here before touching
+ * it, so a freed instance, a double free or a pointer that was never ours is refused with
+ * fmi2Error instead of being dereferenced (calling into a freed instance is undefined behaviour
+ * by the standard; this makes it harmless).  One limit remains: once the allocator hands the
+ * freed memory to a new instance, the stale pointer is that instance again.  The registry is
+ * guarded by a mutex, so instances may live in different threads. */
+#define HM_LIVE_INSTANCE 1
+#define HM_LIVE_STATE    2
+int   hm_live_add(void *p, int kind, void *owner);   /* HM_OK, or HM_FAIL: out of memory */
+void  hm_live_remove(void *p);
+int   hm_live_has(const void *p, int kind);
+void *hm_live_pop_owned(const void *owner, int kind);  /* unregister one object of owner, or NULL */
+
 /* instance.c */
 hm_instance *hm_instance_new(fmi2String name, fmi2Type type, const fmi2CallbackFunctions *cb,
                              int logging_on);
@@ -115,6 +141,9 @@ int  hm_evaluate(hm_instance *inst, double t, int check_all);
 int  hm_update_modes(hm_instance *inst, double t, int *changed);
 /* Index of the first indicator whose sign disagrees with its mode at the current r[], or -1. */
 int  hm_mode_mismatch(hm_instance *inst, const double *z);
+/* HM_FAIL, with inst->err naming variable, value, range and time t, when a bounded variable
+ * of the current r[] is outside its declared range. */
+int  hm_check_bounds(hm_instance *inst, double t);
 double hm_rtol(const hm_instance *inst);
 
 /* solver.c */
@@ -126,6 +155,14 @@ int  hm_solver_integrate(hm_instance *inst, double t_end);
 
 /* introspect.c: exports for Python (ctypes), outside the FMI API. */
 FMI2_Export fmi2Status hm_get_stats(fmi2Component c, long *steps, long *rejected, long *events);
+/* Mode changes per event indicator since instantiation, Co-Simulation (introspect.c): copies
+ * min(n, number of indicators) counts and returns the number of indicators, or -1. */
+FMI2_Export int hm_get_event_counts(fmi2Component c, long *counts, int n);
+/* A whole Co-Simulation run over a table of communication points and inputs (introspect.c). */
+FMI2_Export fmi2Status hm_run_table(fmi2Component c, long n, const double *times, size_t n_in,
+                                    const fmi2ValueReference *in_vr, const double *in_values,
+                                    size_t n_out, const fmi2ValueReference *out_vr,
+                                    double *out_values, long *done);
 
 /* The layout model.c was compiled with; mirrors hm_model.h.  The field order is part of the
  * exporter's ctypes declaration (build.py, _Layout). */

@@ -8,6 +8,94 @@
 
 #include "hm_runtime.h"
 
+#if defined(_WIN32)
+#if !defined(_WIN32_WINNT) || _WIN32_WINNT < 0x0600
+#undef _WIN32_WINNT
+#define _WIN32_WINNT 0x0600      /* slim reader/writer locks: Windows Vista and later */
+#endif
+#include <windows.h>
+static SRWLOCK live_lock = SRWLOCK_INIT;
+static void live_acquire(void) { AcquireSRWLockExclusive(&live_lock); }
+static void live_release(void) { ReleaseSRWLockExclusive(&live_lock); }
+#else
+#include <pthread.h>
+static pthread_mutex_t live_lock = PTHREAD_MUTEX_INITIALIZER;
+static void live_acquire(void) { pthread_mutex_lock(&live_lock); }
+static void live_release(void) { pthread_mutex_unlock(&live_lock); }
+#endif
+
+/* The registry (see hm_runtime.h): a small unordered array; a process holds a handful of
+ * instances and states, so a linear search costs less than the function call around it. */
+typedef struct { void *p; int kind; const void *owner; } hm_live;
+static hm_live *live;
+static size_t n_live, cap_live;
+
+int hm_live_add(void *p, int kind, void *owner)
+{
+    int rc = HM_OK;
+    live_acquire();
+    if (n_live == cap_live) {
+        size_t cap = cap_live ? 2 * cap_live : 16;
+        hm_live *grown = (hm_live *)realloc(live, cap * sizeof(hm_live));
+        if (grown) { live = grown; cap_live = cap; }
+    }
+    if (n_live < cap_live) {
+        live[n_live].p = p;
+        live[n_live].kind = kind;
+        live[n_live].owner = owner;
+        n_live++;
+    } else {
+        rc = HM_FAIL;
+    }
+    live_release();
+    return rc;
+}
+
+void hm_live_remove(void *p)
+{
+    size_t i;
+    live_acquire();
+    for (i = 0; i < n_live; i++) {
+        if (live[i].p == p) {
+            live[i] = live[--n_live];
+            break;
+        }
+    }
+    if (n_live == 0) {   /* give the memory back when nothing is alive (leak checkers) */
+        free(live);
+        live = NULL;
+        cap_live = 0;
+    }
+    live_release();
+}
+
+int hm_live_has(const void *p, int kind)
+{
+    size_t i;
+    int found = 0;
+    if (!p) return 0;
+    live_acquire();
+    for (i = 0; i < n_live && !found; i++) found = live[i].p == p && live[i].kind == kind;
+    live_release();
+    return found;
+}
+
+void *hm_live_pop_owned(const void *owner, int kind)
+{
+    size_t i;
+    void *p = NULL;
+    live_acquire();
+    for (i = 0; i < n_live; i++) {
+        if (live[i].owner == owner && live[i].kind == kind) {
+            p = live[i].p;
+            live[i] = live[--n_live];
+            break;
+        }
+    }
+    live_release();
+    return p;
+}
+
 /* Longer than this many mode updates at one instant means the modes flip-flop (chattering). */
 #define HM_MAX_MODE_ITERATIONS 50
 
@@ -149,6 +237,21 @@ int hm_evaluate(hm_instance *inst, double t, int check_all)
             return HM_FAIL;
     for (i = 0; i < hm_n_outputs; i++)
         if (check_finite(inst, t, hm_outputs[i]) != HM_OK) return HM_FAIL;
+    return HM_OK;
+}
+
+int hm_check_bounds(hm_instance *inst, double t)
+{
+    int k;
+    for (k = 0; k < hm_n_bounds; k++) {
+        int vr = hm_bound_vr[k];
+        double v = inst->r[vr];
+        if (v < hm_bound_min[k] || v > hm_bound_max[k]) {
+            hm_set_err(inst, "%s = %g left its valid range [%g, %g] at t = %.17g s",
+                       name_of(vr), v, hm_bound_min[k], hm_bound_max[k], t);
+            return HM_FAIL;
+        }
+    }
     return HM_OK;
 }
 

@@ -1,6 +1,8 @@
-/* introspect.c - two non-FMI exports for Python (ctypes): integrator statistics for benchmarks,
- * and the layout the model was compiled with, which the exporter compares against the
- * ModelInfo it wrote modelDescription.xml from. */
+/* introspect.c - non-FMI exports for Python (ctypes): integrator statistics for benchmarks
+ * (hm_get_stats, and mode changes per event indicator in hm_get_event_counts),
+ * the layout the model was compiled with, which the exporter compares against the ModelInfo it
+ * wrote modelDescription.xml from, and a whole Co-Simulation run over an input table in one
+ * call (hm_run_table: the FMI calls of an importer's loop, without its per-step overhead). */
 #include "hm_runtime.h"
 
 /* Integrator statistics of an instance since instantiation or fmi2Reset: accepted steps
@@ -9,7 +11,7 @@
 FMI2_Export fmi2Status hm_get_stats(fmi2Component c, long *steps, long *rejected, long *events)
 {
     hm_instance *inst = (hm_instance *)c;
-    if (!inst || inst->magic != HM_MAGIC) return fmi2Error;
+    if (!hm_live_has(c, HM_LIVE_INSTANCE) || inst->magic != HM_MAGIC) return fmi2Error;
     if (steps) *steps = inst->stats.steps;
     if (rejected) *rejected = inst->stats.rejected;
     if (events) *events = inst->stats.events;
@@ -43,4 +45,50 @@ FMI2_Export const hm_layout *hm_get_layout(void)
     layout.n_var_kind = hm_n_var_kind;
     layout.var_kind = hm_var_kind;
     return &layout;
+}
+
+/* A whole Co-Simulation run in one call, for hydromech.simulate(fast=True): for k = 0 .. n-1
+ * set the inputs in_vr to row k of in_values (n x n_in), then fmi2DoStep from times[k] to
+ * times[k+1]; the outputs out_vr are read into row 0 of out_values ((n+1) x n_out) before the
+ * first step and into row k+1 after step k.  It only calls the FMI functions an importer's own
+ * loop would call, in the same order, so the FMU behaves exactly as under that loop; it saves
+ * the importer's per-step overhead.  *done is the number of output rows written; the status is
+ * that of the first call that was not fmi2OK (fmi2OK when all were). */
+FMI2_Export fmi2Status hm_run_table(fmi2Component c, long n, const double *times, size_t n_in,
+                                    const fmi2ValueReference *in_vr, const double *in_values,
+                                    size_t n_out, const fmi2ValueReference *out_vr,
+                                    double *out_values, long *done)
+{
+    fmi2Status st;
+    long k;
+
+    if (done) *done = 0;
+    if (n < 0 || !times || (n_in && (!in_vr || !in_values)) || (n_out && (!out_vr || !out_values)))
+        return fmi2Error;
+    st = n_out ? fmi2GetReal(c, out_vr, n_out, out_values) : fmi2OK;
+    if (st != fmi2OK) return st;
+    if (done) *done = 1;
+    for (k = 0; k < n; k++) {
+        if (n_in) {
+            st = fmi2SetReal(c, in_vr, n_in, in_values + (size_t)k * n_in);
+            if (st != fmi2OK) return st;
+        }
+        st = fmi2DoStep(c, times[k], times[k + 1] - times[k], fmi2True);
+        if (st != fmi2OK) return st;
+        if (n_out) {
+            st = fmi2GetReal(c, out_vr, n_out, out_values + (size_t)(k + 1) * n_out);
+            if (st != fmi2OK) return st;
+        }
+        if (done) *done = k + 2;
+    }
+    return fmi2OK;
+}
+
+FMI2_Export int hm_get_event_counts(fmi2Component c, long *counts, int n)
+{
+    hm_instance *inst = (hm_instance *)c;
+    int i;
+    if (!hm_live_has(c, HM_LIVE_INSTANCE) || inst->magic != HM_MAGIC) return -1;
+    for (i = 0; i < n && i < hm_n_events; i++) counts[i] = inst->sol.flips[i];
+    return hm_n_events;
 }

@@ -59,6 +59,68 @@ static const double D[6] = {0.25, -0.1043, 0.1035, -0.03620000000000023, 0.0, 0.
 static double dmax(double a, double b) { return a > b ? a : b; }
 static double dmin(double a, double b) { return a < b ? a : b; }
 
+/* err^(-1/4), the step-size factor of an order-3 error estimate, without pow() */
+static double inv_root4(double err) { return 1.0 / sqrt(sqrt(err)); }
+
+/* The iteration matrix's LU, solver-private: hm_lu_factor's partial pivoting on a matrix stored
+ * by columns (M[j * n + i] = M_ij), with 1/U_kk kept on the diagonal.  By columns, the
+ * elimination and both substitutions run along contiguous memory as independent updates
+ * (where solving row by row is one chain of dependent multiply-adds), and the six stage
+ * solves of every step multiply where they would divide. */
+static int lu_factor_cols(int n, double *restrict M, int *restrict piv)
+{
+    int i, j, k, p;
+
+    for (k = 0; k < n; k++) {
+        double *ck = M + k * n, amax = fabs(ck[k]), d;
+        p = k;
+        for (i = k + 1; i < n; i++) {
+            double a = fabs(ck[i]);
+            if (a > amax) { amax = a; p = i; }
+        }
+        piv[k] = p;
+        if (!(amax > 0.0) || !isfinite(amax)) return 1;
+        if (p != k) {
+            for (j = 0; j < n; j++) {
+                double t = M[j * n + k];
+                M[j * n + k] = M[j * n + p];
+                M[j * n + p] = t;
+            }
+        }
+        d = 1.0 / ck[k];
+        ck[k] = d;
+        for (i = k + 1; i < n; i++) ck[i] *= d;              /* column k of L */
+        for (j = k + 1; j < n; j++) {
+            double *cj = M + j * n;
+            const double u = cj[k];
+            if (u != 0.0)
+                for (i = k + 1; i < n; i++) cj[i] -= ck[i] * u;
+        }
+    }
+    return 0;
+}
+
+static void lu_solve_cols(int n, const double *restrict M, const int *restrict piv,
+                          double *restrict b)
+{
+    int i, j;
+
+    for (i = 0; i < n; i++) {
+        int p = piv[i];
+        if (p != i) { double t = b[i]; b[i] = b[p]; b[p] = t; }
+    }
+    for (j = 0; j < n - 1; j++) {          /* L y = P b, L unit lower */
+        const double bj = b[j], *cj = M + j * n;
+        if (bj != 0.0)
+            for (i = j + 1; i < n; i++) b[i] -= cj[i] * bj;
+    }
+    for (j = n - 1; j >= 0; j--) {         /* U x = y, 1/U_jj on the diagonal */
+        const double *cj = M + j * n, bj = (b[j] *= cj[j]);
+        if (bj != 0.0)
+            for (i = 0; i < j; i++) b[i] -= cj[i] * bj;
+    }
+}
+
 int hm_solver_alloc(hm_instance *inst)
 {
     hm_solver *s = &inst->sol;
@@ -79,8 +141,11 @@ int hm_solver_alloc(hm_instance *inst)
     s->zlo = (double *)calloc(nz, sizeof(double));
     s->zhi = (double *)calloc(nz, sizeof(double));
     s->zmid = (double *)calloc(nz, sizeof(double));
+    s->flips = (long *)calloc(nz, sizeof(long));
+    s->mode_before = (int *)calloc(nz, sizeof(int));
     if (!s->y0 || !s->f0 || !s->y1 || !s->f1 || !s->k || !s->ytmp || !s->ftmp || !s->ft
-        || !s->sc || !s->E || !s->piv || !s->zlo || !s->zhi || !s->zmid)
+        || !s->sc || !s->E || !s->piv || !s->zlo || !s->zhi || !s->zmid || !s->flips
+        || !s->mode_before)
         return HM_FAIL;
     return HM_OK;
 }
@@ -90,7 +155,7 @@ void hm_solver_free(hm_instance *inst)
     hm_solver *s = &inst->sol;
     free(s->y0); free(s->f0); free(s->y1); free(s->f1); free(s->k);
     free(s->ytmp); free(s->ftmp); free(s->ft); free(s->sc); free(s->E); free(s->piv);
-    free(s->zlo); free(s->zhi); free(s->zmid);
+    free(s->zlo); free(s->zhi); free(s->zmid); free(s->flips); free(s->mode_before);
 }
 
 static const char *state_name(int i)
@@ -106,12 +171,21 @@ static void put_state(hm_instance *inst, const double *y)
     inst->dirty = 1;
 }
 
-/* f = dx/dt at (t, y) with the frozen modes; leaves r[] evaluated there. */
+/* f = dx/dt at (t, y) with the frozen modes; leaves r[] evaluated there.  The integrator's
+ * inner loop calls hm_eval directly: it checks the derivatives itself, the states are checked
+ * after every step and everything at the communication point, so hm_evaluate's checks would
+ * only repeat them.  When hm_eval fails, hm_evaluate repeats the evaluation for its message. */
 static int rhs(hm_instance *inst, double t, const double *y, double *f)
 {
     int i;
     put_state(inst, y);
-    if (hm_evaluate(inst, t, 0) != HM_OK) return HM_FAIL;
+    inst->ctx.msg[0] = '\0';
+    inst->stats.evals++;
+    if (hm_eval(&inst->ctx, t, inst->r, inst->modes) != HM_OK) {
+        (void)hm_evaluate(inst, t, 0);
+        return HM_FAIL;
+    }
+    inst->dirty = 0;
     for (i = 0; i < hm_n_states; i++) f[i] = inst->r[hm_ders[i]];
     return HM_OK;
 }
@@ -160,11 +234,11 @@ static int rodas_step(hm_instance *inst, double t, double h, double rtol, double
     double *k6 = s->k + 5 * nx;
     int i, j, m;
 
-    for (i = 0; i < nx; i++) {
-        for (j = 0; j < nx; j++) s->E[i * nx + j] = -inst->jac[i * ncol + j];
+    for (i = 0; i < nx; i++) {             /* E by columns (lu_factor_cols) */
+        for (j = 0; j < nx; j++) s->E[j * nx + i] = -inst->jac[i * ncol + j];
         s->E[i * nx + i] += fac;
     }
-    if (hm_lu_factor(nx, s->E, s->piv) != 0) {
+    if (lu_factor_cols(nx, s->E, s->piv) != 0) {
         hm_set_err(inst, "the iteration matrix I/(gamma h) - df/dx is singular at t = %.17g s "
                    "with h = %g s", t, h);
         return HM_FAIL;
@@ -188,7 +262,7 @@ static int rodas_step(hm_instance *inst, double t, double h, double rtol, double
         }
         if (D[i] != 0.0)
             for (m = 0; m < nx; m++) ki[m] += h * D[i] * s->ft[m];
-        hm_lu_solve(nx, s->E, s->piv, ki);
+        lu_solve_cols(nx, s->E, s->piv, ki);
     }
     *worst = 0;
     for (m = 0; m < nx; m++) {
@@ -316,6 +390,33 @@ static int locate_event(hm_instance *inst, double t0, double h, double *t_event)
     return HM_OK;
 }
 
+/* The state with the largest rate relative to its scale, |f_i| / (nominal_i + |y_i|), at the
+ * start of the current step: the one a failing integration is chasing. */
+static int fastest_state(const hm_solver *s, int nx)
+{
+    int i, best = 0;
+    double rmax = -1.0;
+    for (i = 0; i < nx; i++) {
+        double rate = fabs(s->f0[i]) / (hm_nominal[i] + fabs(s->y0[i]));
+        if (rate > rmax) { rmax = rate; best = i; }
+    }
+    return best;
+}
+
+/* hm_update_modes, counting the mode changes of each indicator (hm_get_event_counts). */
+static int update_modes(hm_instance *inst, double t, int *changed)
+{
+    hm_solver *s = &inst->sol;
+    int i, rc;
+
+    if (hm_n_events > 0) memcpy(s->mode_before, inst->modes, (size_t)hm_n_events * sizeof(int));
+    rc = hm_update_modes(inst, t, changed);
+    if (rc == HM_OK && *changed)
+        for (i = 0; i < hm_n_events; i++)
+            if (inst->modes[i] != s->mode_before[i]) s->flips[i]++;
+    return rc;
+}
+
 /* On failure: put r[] back to the last accepted point so that getters show a consistent state at
  * the last successful time, and keep the reason in inst->err. */
 static int fail_at(hm_instance *inst, double t, const char *why)
@@ -345,12 +446,12 @@ int hm_solver_integrate(hm_instance *inst, double t_end)
     if (hm_evaluate(inst, t, 1) != HM_OK) return HM_FAIL;
     hm_event_indicators(&inst->ctx, t, inst->r, inst->modes, inst->z);
     if (nz > 0 && hm_mode_mismatch(inst, inst->z) >= 0) {
-        if (hm_update_modes(inst, t, &changed) != HM_OK) return HM_FAIL;
+        if (update_modes(inst, t, &changed) != HM_OK) return HM_FAIL;
         if (changed) inst->stats.events++;
     }
     if (nx == 0) {   /* nothing to integrate: the model is algebraic in time */
         if (hm_evaluate(inst, t_end, 1) != HM_OK) return HM_FAIL;
-        if (hm_update_modes(inst, t_end, &changed) != HM_OK) return HM_FAIL;
+        if (update_modes(inst, t_end, &changed) != HM_OK) return HM_FAIL;
         if (changed) inst->stats.events++;
         inst->time = t_end;
         return HM_OK;
@@ -385,8 +486,13 @@ int hm_solver_integrate(hm_instance *inst, double t_end)
         h_natural = h;
         if (t + 1.01 * h >= t_end) { h = remaining; last = 1; }   /* land exactly on t_end */
         if (h < H_FLOOR_REL * dmax(1.0, fabs(t))) {
+            /* name a state even when no step was rejected (the steps then shrank while being
+             * accepted, as they do towards a singularity): the one changing fastest */
+            int fast = fastest_state(s, nx);
             snprintf(tmp, sizeof tmp, "step size %g s at t = %.17g s fell below the floor; "
-                     "last rejection: %s", h, t, why[0] ? why : "(none)");
+                     "fastest-changing state %s = %g (rate %g /s); last rejection: %s", h, t,
+                     state_name(fast), s->y0[fast], s->f0[fast],
+                     why[0] ? why : "none, the accepted steps shrank (a singularity ahead?)");
             return fail_at(inst, t, tmp);
         }
 
@@ -396,14 +502,16 @@ int hm_solver_integrate(hm_instance *inst, double t_end)
         } else if (err > 1.0) {
             snprintf(why, sizeof why, "error test failed with h = %g s: weighted error %.3g, "
                      "largest in state %s", h, err, state_name(worst));
-            h *= dmax(FAC_SHRINK, SAFETY * pow(err, -0.25));
+            h *= dmax(FAC_SHRINK, SAFETY * inv_root4(err));
         } else {
             t1 = last ? t_end : t + h;
             if (rhs(inst, t1, s->y1, s->f1) == HM_OK) {
-                double fac = dmin(FAC_GROW, dmax(FAC_SHRINK, SAFETY * pow(dmax(err, 1e-10), -0.25)));
+                double fac = dmin(FAC_GROW, dmax(FAC_SHRINK, SAFETY * inv_root4(dmax(err, 1e-10))));
                 double h_new = h * (rejects > 0 ? dmin(fac, 1.0) : fac);
                 double t_event, *swap;
 
+                /* a declared range left (hm_runtime.h): no step may be accepted beyond it */
+                if (hm_check_bounds(inst, t1) != HM_OK) return fail_at(inst, t, inst->err);
                 steps++;
                 inst->stats.steps++;
                 rejects = 0;
@@ -418,7 +526,7 @@ int hm_solver_integrate(hm_instance *inst, double t_end)
                         return fail_at(inst, t, inst->err);
                     interpolate(s, nx, t, h, t_event, s->ytmp);
                     put_state(inst, s->ytmp);
-                    if (hm_update_modes(inst, t_event, &changed) != HM_OK) {
+                    if (update_modes(inst, t_event, &changed) != HM_OK) {
                         snprintf(tmp, sizeof tmp, "%s", inst->err);
                         return fail_at(inst, t, tmp);
                     }
@@ -457,7 +565,10 @@ int hm_solver_integrate(hm_instance *inst, double t_end)
             return fail_at(inst, t, tmp);
         }
     }
-    s->h = h_carry;
+    /* A communication step too short to take any step (a master landing on an event time)
+     * says nothing about the step size; its span-limited estimate must not be carried into
+     * the next interval, where it would start below the floor. */
+    if (steps > 0) s->h = h_carry;
     /* Leave r[] evaluated exactly at t_end (t may differ from it by round-off) and fully checked. */
     put_state(inst, s->y0);
     if (hm_evaluate(inst, t_end, 1) != HM_OK) {
