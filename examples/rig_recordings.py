@@ -21,27 +21,32 @@ NOISE = {"u_valve": 1e-3, "x_spool": 1e-3, "x_piston": 2e-6, "F_loadcell": 5.0, 
          "p_B": 2e4, "p_supply": 2e4}
 
 
+#: clamping length [m] of the 'parameter' case's truth (the model has RIG_SPEC's updated 3.1013)
+TRUE_L = 3.0
+
+
 def excitation(kind: str, T: float, fs: float, seed: int = 0):
-    """(t, reference [V]): 'fatigue' (0.2 s steps), 'sweep' (0.5-30 Hz log) or 'sine' (3 Hz)."""
+    """(t, reference [V]): 'fatigue' (0.2 s steps), 'sweep' (0.5-30 Hz log), 'wide_sweep'
+    (1-200 Hz log: reaches the oil-column resonance) or 'sine' (3 Hz)."""
     t = np.arange(0, T, 1 / fs)
     if kind == "fatigue":
         times, loads = fatigue_reference(t_step=0.2, amplitude=0.4, n=int(T / 0.2) + 2, seed=seed)
         return t, profile_signal(times, loads, t)
     if kind == "sweep":
         return t, 0.15 * chirp(t, 0.5, T, 30.0, method="logarithmic") * np.minimum(t / 0.5, 1)
+    if kind == "wide_sweep":
+        return t, 0.1 * chirp(t, 1.0, T, 200.0, method="logarithmic") * np.minimum(t / 0.5, 1)
     if kind == "sine":
         return t, 0.3 * np.sin(2 * np.pi * 3.0 * t) * np.minimum(t / 0.5, 1)
-    raise ValueError(f"excitation {kind!r}: use 'fatigue', 'sweep' or 'sine'")
+    raise ValueError(f"excitation {kind!r}: use 'fatigue', 'sweep', 'wide_sweep' or 'sine'")
 
 
 def truth_rig(effect: str, **rig):
     """The 'real' rig: build_rig(**rig) with ``effect`` concealed in it."""
     if effect == "play":
         return build_rig(interface="play", gap=0.2e-3, name="truth", **rig)
-    if effect == "parameter":                       # dead volume 30 % larger than modelled
-        s = build_rig(name="truth", **rig)
-        s["cyl"].params["V_0"].value *= 1.3
-        return s
+    if effect == "parameter":       # the beam is clamped shorter than modelled: 3.0 m, the
+        return build_rig(name="truth", **{**rig, "L": TRUE_L})   # thesis' first estimate
     s = build_rig(name="truth", **rig)
     if effect == "none":
         return s
@@ -82,11 +87,13 @@ def make_recording(effect: str, path, *, kind="fatigue", T=8.0, fs=2000.0, seed=
     """Simulate the truth rig with ``effect`` concealed, add sensor noise, write ``path``
     (CSV with the RIG_SPEC §5 channels) and return the Recording."""
     truth = truth_rig(effect, **rig)
-    fmu = truth.export_fmu(os.path.splitext(os.fspath(path))[0] + "_truth.fmu", overwrite=True)
     t, ref = excitation(kind, T, fs, seed)
-    inp = np.zeros(t.size, dtype=[("time", float), ("reference", float)])
-    inp["time"], inp["reference"] = t, ref
-    res = hydromech.simulate(fmu, stop_time=t[-1], input=inp, output=list(CHANNELS[1:]),
+    # the reference is a continuous signal that the acquisition samples: played back inside
+    # the truth, exact between samples (an FMU input would be held over each step)
+    pb = truth.add(sg.TablePlayback("reference_signal", t, ref))
+    truth.drive_input("reference", pb.y)
+    fmu = truth.export_fmu(os.path.splitext(os.fspath(path))[0] + "_truth.fmu", overwrite=True)
+    res = hydromech.simulate(fmu, stop_time=t[-1], output=list(CHANNELS[1:]),
                              output_interval=1 / fs)
     n = min(t.size, res.size)
     rng = np.random.default_rng(seed + 1000)

@@ -182,8 +182,9 @@ def _play(system):
                 new.lumped_mass = 0.0
                 s.replace(old.name, new)
                 b = s._resolve(partner)
+                # the rod moves with the piston, on the actuator's side of the load cell
                 rod = s.add(tr.Mass("rod", m=lumped))
-                s.connect(a, rod.flange)
+                s.connect(s[lc].flange_a, rod.flange)
                 # outputs that removed the rod's inertia from the load-cell force no longer must
                 for key, (info, expr) in list(s.outputs.items()):
                     if key == "F_loadcell":

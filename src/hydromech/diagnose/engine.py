@@ -18,7 +18,7 @@ import os
 import sys
 import tempfile
 import time as _time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -34,8 +34,12 @@ from .recording import Recording, RecordingError, load_recording
 MIN_GAIN = 0.25
 MAX_FIT_RATE = 1000.0       # Hz: the fit grid is the recording decimated to at most this rate
 MAX_FIT_SPAN = 8.0          # s of record used for fitting and held-out judgement
-MIN_COHERENCE = 0.7         # the fit band ends where model and recording stop being coherent
+MIN_COHERENCE = 0.7         # the fit band ends where the model stops being reproducible
 MODEL_TOLERANCE = 0.005     # relative: see the irreducible error in diagnose()
+AMBIGUITY = 2.0             # criterion difference the data cannot tell apart (BIC: "not worth
+                            # more than a bare mention")
+BAND_CHANGE = 1.25          # refit when an improved model's band changes by this factor
+SIGNAL_TO_NOISE = 10.0      # the fit band ends where the record's PSD nears its noise floor
 N_FIT = 4                   # candidates fitted after screening, per round
 
 
@@ -50,12 +54,18 @@ class Effect:
     fmu_parameters: dict
     nrmse_after: dict
     sse_valid: float = float("nan")
+    #: other effects that explain the held-out data about as well (brief dicts)
+    alternatives: list = field(default_factory=list)
+
+    def brief(self) -> dict:
+        return {"effect": self.effect, "component": self.component,
+                "parameters": _clean(self.parameters)}
 
     def to_dict(self):
         return {"effect": self.effect, "component": self.component,
                 "description": self.description,
                 "parameters": _clean(self.parameters), "uncertainty": _clean(self.uncertainty),
-                "nrmse_after": _clean(self.nrmse_after)}
+                "nrmse_after": _clean(self.nrmse_after), "alternatives": self.alternatives}
 
 
 @dataclass
@@ -91,6 +101,9 @@ class Diagnosis:
             params = ", ".join(f"{k} = {_fmt(v)}" + (f" +- {_fmt(self_unc)}" if (self_unc := m.uncertainty.get(k)) else "")
                                for k, v in m.parameters.items())
             lines.append(f"{i}. {m.effect}: {m.description} ({params})")
+            if m.alternatives:
+                lines.append("   the data explain about as well: " + "; ".join(
+                    f"{a['effect']} at {a['component']}" for a in m.alternatives))
         for loc in self.located:
             if loc.condition or loc.where:
                 where = f"{len(loc.where)} segment(s) from {loc.where[0][0]:g} s" if loc.where else ""
@@ -185,23 +198,47 @@ def _noise(rec: Recording, ch: str) -> float:
     if x.size < 11:
         return 0.0
     r = x - savgol_filter(x, 9, 2)
-    return float(np.std(r) / np.sqrt(1 - 0.42))   # savgol(9,2) leaves ~58 % of white noise power
+    # the median absolute deviation, not the standard deviation: impacts and valve clicks are
+    # sparse spikes that a quadratic cannot follow, and they are signal, not sensor noise
+    mad = 1.4826 * np.median(np.abs(r - np.median(r)))
+    return float(mad / np.sqrt(1 - 0.42))   # savgol(9,2) leaves ~58 % of white noise power
 
 
-def _fit_band(sim, data, dt) -> float:
-    """Upper end [Hz] of the band where the nominal simulation is coherent with the record
-    (median over channels), at least 3 Hz and at most 0.4 of the sample rate."""
+def _signal_band(data, sigma, dt) -> float:
+    """Highest frequency [Hz] up to which the recording carries signal well above its sensor
+    noise (median over channels): above it a comparison only compares noise."""
+    from scipy.signal import welch
+    fs = 1.0 / dt
+    n = int(min(data.shape[0] // 4, 2 ** int(np.log2(max(fs, 64)))))
+    ends = []
+    for j in range(data.shape[1]):
+        f, P = welch(data[:, j], fs=fs, nperseg=max(n, 32))
+        floor = 2.0 * sigma[j] ** 2 / fs          # one-sided PSD of white noise of std sigma
+        above = np.flatnonzero((f > 0) & (P > SIGNAL_TO_NOISE * floor))
+        ends.append(f[above[-1]] if above.size else 0.0)
+    return float(np.median(ends))
+
+
+def _reproducible_band(sim, retuned, dt) -> float:
+    """Upper end [Hz] of the band where the model's response does not depend on the solver's
+    tolerance (median coherence over channels of two runs): above it the model is chaotic
+    (stick-slip chatter) and no parameter can match a recording sample by sample."""
     from scipy.signal import coherence
     fs = 1.0 / dt
+    if retuned is None:
+        return 0.4 * fs
     n = int(min(sim.shape[0] // 4, 2 ** int(np.log2(max(fs, 64)))))
     cs = []
     for j in range(sim.shape[1]):
-        f, c = coherence(sim[:, j], data[:, j], fs=fs, nperseg=max(n, 32))
+        if np.allclose(sim[:, j], retuned[:, j], rtol=0, atol=1e-12 * np.ptp(sim[:, j]) + 1e-300):
+            cs.append(np.ones(n // 2 + 1))
+            continue
+        f, c = coherence(sim[:, j], retuned[:, j], fs=fs, nperseg=max(n, 32))
         cs.append(c)
+    f = np.fft.rfftfreq(max(n, 32), dt)
     med = np.median(np.array(cs), axis=0)
     low = np.flatnonzero((f > 1.0) & (med < MIN_COHERENCE))
-    f_c = f[low[0]] if low.size else 0.4 * fs
-    return float(np.clip(f_c, 3.0, 0.4 * fs))
+    return float(f[low[0]]) if low.size else 0.4 * fs
 
 
 def _lowpass(f_c, dt):
@@ -283,36 +320,58 @@ def diagnose(system: System, recording, inputs=(), outputs=(), candidates=None, 
                          f"{exc}") from None
     everywhere = np.ones(grid.size, bool)
     nrmse_full = fitting.nrmse_by_channel(problem, raw_nominal, everywhere)
-    # compare where model and recording are coherent: above that band the response is
-    # noise or chaos (stick-slip chatter) that no parameter can match sample by sample
-    f_c = _fit_band(raw_nominal, data, grid[1] - grid[0])
-    problem.sos = _lowpass(f_c, grid[1] - grid[0])
-    data = problem.filt(data)
-    problem.data = data
+    dt = grid[1] - grid[0]
+    data_raw = data
+    sensor = np.array([noise[ch] for ch in outputs])
+
+    def _run_raw(fmu, values=None, rtol=None):
+        try:
+            return fitting._runner(_problem_like(problem, fmu)).run(values or {}, rtol=rtol)
+        except Exception:
+            return None
+
+    def calibrate(fmu, raw_sim=None, values=None):
+        """Compare where the recording carries signal and the model (``fmu``) is
+        reproducible: above that band the record is noise, or the model chaotic (stick-slip
+        chatter) so that no parameter can match it sample by sample; not where model and
+        recording are coherent, since missing physics (play's impacts) is exactly what makes
+        them incoherent.  Sets the problem's filter, filtered data, the irreducible error per
+        channel and the effective sample ratio; returns the band [Hz].  values: the FMU
+        parameters to simulate ``fmu`` with."""
+        if raw_sim is None:
+            raw_sim = _run_raw(fmu, values)
+        raw_retuned = _run_raw(fmu, values, rtol=(rtol or 1e-6) * 0.1)
+        f_c = float(np.clip(min(_signal_band(data_raw, sensor, dt),
+                                _reproducible_band(raw_sim, raw_retuned, dt)), 3.0, 0.4 / dt))
+        problem.sos = _lowpass(f_c, dt)
+        problem.data = problem.filt(data_raw)
+        sim = problem.filt(raw_sim)
+        # the irreducible error: sensor noise in the band, and what a change of the solver's
+        # tolerance alone changes (stick-slip chatter drifts in phase: no model can follow it
+        # sample by sample, so such channels must weigh less)
+        retuned = problem.filt(raw_retuned)
+        chaos = np.std(retuned - sim, axis=0) if retuned is not None else np.zeros(len(outputs))
+        band_noise = np.array([noise[ch] * np.sqrt(min(1.0, 2 * f_c * dt)) for ch in outputs])
+        # MODEL_TOLERANCE of each channel's spread is what no engineer would call a mismatch
+        # (a sample-and-hold in the acquisition, a solver's tolerance): differences below it
+        # do not make an effect "missing"
+        problem.sigma = np.sqrt(chaos**2 + band_noise**2 + (MODEL_TOLERANCE * scale) ** 2)
+        problem.n_eff_ratio = float(np.mean([
+            fitting.effective_ratio((sim[:, j] - problem.data[:, j])[span])
+            for j in range(len(outputs))]))
+        return f_c
+
+    f_c = calibrate(base_fmu, raw_nominal)
     nominal = problem.filt(raw_nominal)
-    nrmse_before = fitting.nrmse_by_channel(problem, nominal, everywhere)
     units = {ch: system.outputs[ch][0].unit for ch in outputs}
     located = locate(grid, {ch: raw_nominal[:, j] for j, ch in enumerate(outputs)},
                      {ch: rec[ch][::q] for ch in outputs}, units)
-    # the irreducible error per channel: sensor noise in the band, and what a change of the
-    # solver's tolerance alone changes (stick-slip chatter drifts in phase: no model can
-    # follow it sample by sample, so such channels must weigh less)
-    retuned = fitting.simulate(problem, {}, rtol=(rtol or 1e-6) * 0.1)
-    chaos = np.std(retuned - nominal, axis=0) if retuned is not None else np.zeros(len(outputs))
-    band_noise = np.array([noise[ch] * np.sqrt(min(1.0, 2 * f_c * (grid[1] - grid[0])))
-                           for ch in outputs])
-    # MODEL_TOLERANCE of each channel's spread is what no engineer would call a mismatch (a
-    # sample-and-hold in the acquisition, a solver's tolerance): differences below it do not
-    # make an effect "missing"
-    problem.sigma = np.sqrt(chaos**2 + band_noise**2 + (MODEL_TOLERANCE * scale) ** 2)
-    problem.n_eff_ratio = float(np.mean([
-        fitting.effective_ratio((nominal[:, j] - data[:, j])[span]) for j in range(len(outputs))]))
 
     # ---- greedy search over the candidate library ---------------------------------------------
     current, current_fmu, current_values = base_system, base_fmu, {}
     accepted: list[Effect] = []
     rejected: list[Effect] = []
-    sse_cur = fitting.sse(problem, nominal, valid)
+    sse_cur = fitting.sse(problem, problem.filt(raw_nominal), valid)
     tried = set()
     with fitting.pool(processes) as ex:
         for round_ in range(max_effects):
@@ -329,9 +388,7 @@ def diagnose(system: System, recording, inputs=(), outputs=(), candidates=None, 
                 sys_c = c.build(current) if c.build else current
                 fmu = cache.fmu(f"{len(accepted)}:{c.key}" if c.build else f"{len(accepted)}:base",
                                 sys_c) if c.build else current_fmu
-                problems[c.key] = (sys_c, fitting.Problem(fmu, outputs, grid, data, scale,
-                                                          train, valid, problem.n_eff_ratio, rtol,
-                                                          problem.sos, problem.sigma))
+                problems[c.key] = (sys_c, _problem_like(problem, fmu))
             # screening: a few simulations each
             jobs = [(problems[c.key][1], c.spec(), current_values) for c in cands]
             screened = {}
@@ -359,7 +416,12 @@ def diagnose(system: System, recording, inputs=(), outputs=(), candidates=None, 
                 r, c = rc
                 return fitting.criterion(r.sse_valid, n_valid, len(c.params) + c.complexity,
                                          problem.n_eff_ratio)
-            r, c = min(ranked, key=crit)
+            best_crit = min(crit(rc) for rc in ranked)
+            # candidates the data cannot tell apart: prefer one whose fit stays inside its
+            # physical bounds (a parameter pinned at a bound says the effect is not this one),
+            # then the simpler physics
+            close = [rc for rc in ranked if crit(rc) <= best_crit + AMBIGUITY]
+            r, c = min(close, key=lambda rc: (_pinned(*rc), rc[1].complexity, crit(rc)))
             crit_new = crit((r, c))
             crit_old = fitting.criterion(sse_cur, n_valid, 0, problem.n_eff_ratio)
             gain = 1 - r.sse_valid / sse_cur
@@ -367,31 +429,43 @@ def diagnose(system: System, recording, inputs=(), outputs=(), candidates=None, 
                        f"{r.sse_valid:.4g} (gain {gain:.1%}), criterion {crit_old:.1f} -> "
                        f"{crit_new:.1f}")
             effect = _effect(c, r)
+            alts = [_effect(cc, rr).brief() for rr, cc in close if cc is not c]
+            effect.alternatives = alts
             for rr, cc in ranked:
                 if cc is not c:
                     rejected.append(_effect(cc, rr))
             if gain < MIN_GAIN or crit_new >= crit_old:
                 rejected.insert(0, effect)
                 break
+            tried.add(c.key)
+            k = len(accepted) + 1
+            # the model now explains more, so the band where it is reproducible may have
+            # changed (an added friction chatters): compare there from now on
+            f_old = f_c
+            f_c = calibrate(problems[c.key][1].fmu, values=r.values)
+            pc = _problem_like(problem, problems[c.key][1].fmu)
+            if not 1 / BAND_CHANGE < f_c / f_old < BAND_CHANGE:
+                log.append(f"  fit band 0-{f_old:.1f} Hz -> 0-{f_c:.1f} Hz with {c.key}")
+            sse_r = fitting.sse(pc, fitting.simulate(pc, r.values), valid)
             # polish the accepted fit: a half-converged fit leaves a residual that the next
             # round would mistake for another missing effect
             x_best = np.array([p.to_unit(r.values[p.name]) for p in c.params])
-            polished = fitting.fit(problems[c.key][1], c.spec(), current_values, x_best,
-                                   max_nfev=80)
-            if polished.ok and polished.sse_valid < r.sse_valid:
-                log.append(f"  polished {c.key}: held-out SSE {r.sse_valid:.4g} -> "
+            polished = fitting.fit(pc, c.spec(), current_values, x_best, max_nfev=80)
+            if polished.ok and polished.sse_valid < sse_r:
+                log.append(f"  polished {c.key}: held-out SSE {sse_r:.4g} -> "
                            f"{polished.sse_valid:.4g}")
-                r, effect = polished, _effect(c, polished)
-            accepted.append(effect)
-            tried.add(c.key)
+                r, effect, sse_r = polished, _effect(c, polished), polished.sse_valid
             current = _bake(problems[c.key][0], r.values)
             current_values = {}
-            current_fmu = cache.fmu(f"accepted_{len(accepted)}", current)
-            sse_cur = r.sse_valid
+            current_fmu = cache.fmu(f"accepted_{k}", current)
+            sse_cur = sse_r
+            effect.alternatives = alts
+            accepted.append(effect)
 
     # ---- final comparison on the whole record ---------------------------------------------------
-    final_problem = fitting.Problem(current_fmu, outputs, grid, data, scale, train, valid,
-                                    rtol=rtol, sos=problem.sos)
+    final_problem = _problem_like(problem, current_fmu)
+    nominal = problem.filt(raw_nominal)             # in the final band
+    nrmse_before = fitting.nrmse_by_channel(problem, nominal, everywhere)
     improved = fitting.simulate(final_problem, {}) if accepted else nominal
     nrmse_after = fitting.nrmse_by_channel(final_problem, improved, np.ones(grid.size, bool))
     if accepted:
@@ -401,12 +475,28 @@ def diagnose(system: System, recording, inputs=(), outputs=(), candidates=None, 
     improved_system = system.copy()
     if accepted:
         improved_system = _transfer(improved_system, current, inputs)
-    log.insert(0, f"fit band 0-{f_c:.1f} Hz (model and recording coherent); full-band NRMSE "
+    log.insert(0, f"fit band 0-{f_c:.1f} Hz (signal above noise, model reproducible); "
+               "full-band NRMSE "
                "before: " + ", ".join(f"{c} {v:.3g}" for c, v in nrmse_full.items()))
     return Diagnosis(outputs, nrmse_before, nrmse_after, located, accepted,
-                     rejected[:10], improved_system, grid, data, nominal, improved,
+                     rejected[:10], improved_system, grid, problem.data, nominal, improved,
                      {ch: noise[ch] / scale[j] for j, ch in enumerate(outputs)},
                      _time.perf_counter() - t_start, current_fmu if accepted else None, log)
+
+
+def _problem_like(problem: fitting.Problem, fmu) -> fitting.Problem:
+    """The same fit problem (data, band, weights) for another compiled model."""
+    return replace(problem, fmu=fmu)
+
+
+def _pinned(r: fitting.FitResult, c: Candidate) -> int:
+    """How many of the candidate's fitted parameters sit on a bound of their range."""
+    n = 0
+    for p in c.params:
+        x, lo, hi = p.to_unit(r.values[p.name]), p.to_unit(p.lower), p.to_unit(p.upper)
+        if min(x - lo, hi - x) <= 1e-3 * (hi - lo):
+            n += 1
+    return n
 
 
 def _effect(c: Candidate, r: fitting.FitResult) -> Effect:

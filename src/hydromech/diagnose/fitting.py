@@ -107,18 +107,51 @@ def _values(cand: Candidate, x) -> dict:
 
 
 def screen(problem: Problem, cand: Candidate, base: dict) -> tuple[float, np.ndarray]:
-    """Training SSE at a few starting points across the range of the first parameter;
-    returns (best SSE, best start in optimiser coordinates)."""
+    """Training SSE at a few cheap starting points; returns (best SSE, best start in optimiser
+    coordinates).  The points: the candidate's guess, one Gauss-Newton step from it (finds a
+    smooth effect such as a gain or a parameter wherever it lies in its range), and two points
+    across the range of the first parameter (finds a rough one such as play)."""
     x0 = np.array([p.to_unit(p.initial) for p in cand.params])
-    p = cand.params[0]
-    lo, hi = p.to_unit(p.lower), p.to_unit(p.upper)
-    trials = [x0] + [np.r_[lo + f * (hi - lo), x0[1:]] for f in (0.25, 0.75)]
+    lo = np.array([p.to_unit(p.lower) for p in cand.params])
+    hi = np.array([p.to_unit(p.upper) for p in cand.params])
     stop = problem.grid[problem.train][-1]
-    best = (float("inf"), x0)
-    for x in trials:
-        s = sse(problem, simulate(problem, {**base, **_values(cand, x)}, stop), problem.train)
-        if s < best[0]:
-            best = (s, x)
+
+    def resid(x):
+        sim = simulate(problem, {**base, **_values(cand, x)}, stop)
+        if sim is None:
+            return None
+        n = sim.shape[0]
+        return ((sim - problem.data[:n]) * problem.weight)[problem.train[:n]].ravel()
+
+    def cost(r):
+        return float(np.sum(r**2)) if r is not None else float("inf")
+
+    r0 = resid(x0)
+    best = (cost(r0), x0)
+    if r0 is not None:
+        h = 0.02 * (hi - lo)
+        cols = []
+        for i in range(x0.size):
+            xi = x0.copy()
+            xi[i] = xi[i] + h[i] if xi[i] + h[i] <= hi[i] else xi[i] - h[i]
+            ri = resid(xi)
+            if ri is None or ri.size != r0.size:
+                cols = None
+                break
+            cols.append((ri - r0) / (xi[i] - x0[i]))
+        if cols:
+            step = np.linalg.lstsq(np.column_stack(cols), -r0, rcond=None)[0]
+            for f in (1.0, 0.5):
+                x = np.clip(x0 + f * step, lo, hi)
+                c = cost(resid(x))
+                if c < best[0]:
+                    best = (c, x)
+                    break
+    for f in (0.25, 0.75):
+        x = np.r_[lo[0] + f * (hi[0] - lo[0]), x0[1:]]
+        c = cost(resid(x))
+        if c < best[0]:
+            best = (c, x)
     return best
 
 
