@@ -103,3 +103,61 @@ def make_recording(effect: str, path, *, kind="fatigue", T=8.0, fs=2000.0, seed=
     rec = Recording(res["time"][:n], ch, os.fspath(path))
     rec.to_csv(path)
     return rec
+
+
+def equivalent_f_scale(L_model: float, L_true: float) -> float:
+    """The modal frequency factor that gives the model's beam (clamping length L_model [m])
+    the static tip compliance sum(phi_tip^2 / w^2) of a beam clamped at L_true: the truth of
+    the 'parameter' case expressed in the model's own parameter beam.f_scale."""
+    def compliance(L):
+        beam = build_rig("updated", friction=False, L=L)["beam"]
+        phi = beam.Phi[beam.tip_dof]
+        return float(np.sum(phi**2 / beam.omega**2))
+    return float(np.sqrt(compliance(L_model) / compliance(L_true)))
+
+
+#: the proof cases: effect -> (excitation, principal parameter, truth, model value or None,
+#: rig overrides of truth and model).  With a model value the fitted *deviation* from it must
+#: match the true deviation (a 5 % stiffness error is not found by landing within 20 % of 1).
+PROOF_CASES = {
+    "none": ("fatigue", None, None, None, {}),
+    "play": ("fatigue", "gap", 0.2e-3, None, {}),
+    "dead_time": ("sweep", "delay", 5e-3, None, {}),   # a sweep tells a delay from a slow valve
+    "friction": ("fatigue", "coulomb", 300.0, None, {}),
+    "friction_asymmetric": ("sine", "coulomb_pos", 400.0, None, {}),
+    "gain": ("fatigue", "factor", 1.4, 1.0, {}),
+    "leakage": ("fatigue", "coefficient", 3e-12, None, {}),
+    # entrained air only shows where the chamber pressure is low: a test at 50 bar supply
+    "entrained_air": ("wide_sweep", "air_fraction", 0.02, None, {"P_s": 5e6}),
+    "parameter": ("fatigue", "value", "f_scale", 1.0, {}),
+}
+
+
+def proof_truth(effect: str):
+    """(excitation, parameter, truth value, model value, rig overrides) of a proof case."""
+    kind, key, truth, ref, rig = PROOF_CASES[effect]
+    if truth == "f_scale":
+        from demo_rig import PARAMETERS
+        truth = equivalent_f_scale(PARAMETERS["updated"]["L"], TRUE_L)
+    return kind, key, truth, ref, rig
+
+
+def proof_verdict(effect: str, diagnosis) -> tuple[bool, str]:
+    """Whether a diagnosis of the proof case passes: the top answer names the concealed
+    effect, its principal parameter lies within 20 % of the truth, and the NRMSE of the most
+    improved channel drops at least 5x; for 'none', nothing is reported."""
+    _, key, truth, ref, _ = proof_truth(effect)
+    d = diagnosis
+    if effect == "none":
+        return (not d.missing, "nothing reported" if not d.missing else
+                f"reported {d.missing[0].effect}")
+    if not d.missing:
+        return False, "nothing reported"
+    top = d.missing[0]
+    got = top.parameters.get(key)
+    drop = max(d.nrmse_before[c] / max(d.nrmse_after[c], 1e-12) for c in d.channels)
+    if not isinstance(got, float):
+        return False, f"top answer {top.effect} has no {key}"
+    err = abs((got - ref) / (truth - ref) - 1) if ref is not None else abs(got / truth - 1)
+    ok = top.effect == effect and err <= 0.2 and drop >= 5
+    return ok, f"{top.effect}, {key} {got:.4g} (truth {truth:.4g}), NRMSE drop {drop:.1f}x"

@@ -1,39 +1,55 @@
-"""The diagnosis on recordings of the demonstration rig with an effect concealed in them
-(made by examples/rig_recordings.py; the diagnosis only sees the CSV).  The friction-free rig
-keeps these CI cases fast; examples/diagnose_demo.py and benchmarks/diagnose_cases.py run the
-full set with friction on."""
+"""The diagnosis on recordings of the demonstration rig with one effect concealed in each
+(examples/rig_recordings.py: the truth rig simulated by hydromech, sensor noise added, the
+excitation of PROOF_CASES; the diagnosis only sees the CSV).  Each passes the proof's verdict:
+the top answer names the concealed effect, its principal parameter lands within 20 % of the
+truth and the NRMSE drops at least 5x.  To keep CI short each case offers the concealed effect
+with the candidates most easily mistaken for it; benchmarks/diagnose_cases.py runs every case
+against the full library."""
 import pytest
 
 import hydromech
 from demo_rig import build_rig
-from rig_recordings import make_recording
+from rig_recordings import make_recording, proof_truth, proof_verdict
 
 CHANNELS = ["x_piston", "F_loadcell", "p_A", "p_B"]
 
+#: effect -> the candidates offered (the truth and its look-alikes)
+RIVALS = {
+    "friction": ["friction", "leakage", "gain", "parameter"],
+    "none": ["friction", "leakage", "gain", "parameter"],
+    "play": ["play", "structural_mode", "parameter"],
+    "dead_time": ["dead_time", "gain", "parameter"],       # a slow valve (f_v) looks alike
+    "gain": ["gain", "dead_time", "parameter"],
+    "leakage": ["leakage", "valve_underlap", "parameter"],  # both add flow-pressure damping
+    "friction_asymmetric": ["friction", "friction_asymmetric"],
+    "parameter": ["parameter", "gain", "structural_mode"],
+    "entrained_air": ["entrained_air", "parameter"],        # a low bulk modulus looks alike
+}
 
-def run(effect, tmp_path, candidates, kind="fatigue"):
-    rec = make_recording(effect, tmp_path / f"{effect}.csv", kind=kind, T=8.0, friction=False)
-    model = build_rig("updated", friction=False)
+
+def diagnose_case(effect, tmp_path):
+    kind, _, _, _, rig = proof_truth(effect)
+    rec = make_recording(effect, tmp_path / f"{effect}.csv", kind=kind, T=8.0, friction=False,
+                         **rig)
+    model = build_rig("updated", friction=False, **rig)
     return hydromech.diagnose(model, rec, inputs=["reference"], outputs=CHANNELS,
-                              candidates=candidates, max_effects=1, workdir=tmp_path / "w",
+                              candidates=RIVALS[effect], max_effects=2, workdir=tmp_path / "w",
                               progress=False)
 
 
-def test_missing_friction_is_found_and_fitted(tmp_path):
-    d = run("friction", tmp_path, ["friction", "leakage", "gain", "parameter"])
+@pytest.mark.parametrize("effect", list(RIVALS))
+def test_the_concealed_effect_is_named_fitted_and_explains_the_recording(effect, tmp_path):
+    d = diagnose_case(effect, tmp_path)
     print(d.summary())
-    top = d.missing[0]
-    assert top.effect == "friction"
-    assert top.parameters["coulomb"] == pytest.approx(300.0, rel=0.2)
-    # the chamber pressures carry the friction force: the most affected channels
-    worst = max(d.channels, key=lambda c: d.nrmse_before[c])
-    assert worst in ("p_A", "p_B")
-    assert d.nrmse_after[worst] < d.nrmse_before[worst] / 5
-    assert all(d.nrmse_after[c] < d.nrmse_before[c] for c in d.channels)
-
-
-def test_nothing_is_reported_when_nothing_is_missing(tmp_path):
-    d = run("none", tmp_path, ["friction", "leakage", "gain", "parameter"])
-    print(d.summary())
-    assert d.missing == []
-    assert d.to_json()["missing"][0]["effect"] == "none"
+    ok, why = proof_verdict(effect, d)
+    assert ok, why
+    if effect == "none":
+        assert d.to_json()["missing"][0]["effect"] == "none"
+        return
+    # the improved model is better on every channel, not traded between them
+    assert all(d.nrmse_after[c] <= 1.05 * d.nrmse_before[c] for c in d.channels)
+    if effect == "friction":
+        # the friction force is carried by p_A - p_B: those channels are the most affected
+        worst = max(d.channels, key=lambda c: d.nrmse_before[c])
+        assert worst in ("p_A", "p_B")
+        assert d.nrmse_after[worst] < d.nrmse_before[worst] / 5

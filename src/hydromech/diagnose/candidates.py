@@ -66,6 +66,7 @@ class Candidate:
     complexity: int = 1                 # 0: a parameter of the model, 1: new physics
     tie: dict = field(default_factory=dict)     # parameter -> the fitted one it equals
     adds: str = ""                      # name of the component it adds (one of each at most)
+    rough: bool = False                 # residual has many local minima (impacts): screen densely
 
     @property
     def key(self) -> str:
@@ -73,7 +74,7 @@ class Candidate:
 
     def spec(self) -> "FitSpec":
         """What a fit needs, without the (unpicklable) transformation functions."""
-        return FitSpec(self.key, self.params, self.fixed, self.tie)
+        return FitSpec(self.key, self.params, self.fixed, self.tie, self.rough)
 
 
 @dataclass
@@ -83,6 +84,7 @@ class FitSpec:
     params: list[FitParam]
     fixed: dict
     tie: dict
+    rough: bool = False
 
 
 # ---- finding things in a system ---------------------------------------------------------------
@@ -160,7 +162,7 @@ def _play(system):
                 "play", p.name, f"play (backlash) in '{p.name}': gap differs from {g0:g} m",
                 [FitParam(f"{p.name}.g", 1e-6, 3e-3, max(g0, 5e-5))], None,
                 lambda v, n=p.name: {"gap": v[f"{n}.g"]},
-                ("force zero crossing", "velocity reversal"), ("N",), complexity=0))
+                ("force zero crossing", "velocity reversal"), ("N",), complexity=0, rough=True))
             continue
         if not isinstance(body, (st.ModalStructure, tr.Mass)):
             continue
@@ -196,7 +198,7 @@ def _play(system):
             "play", where, f"play (backlash) in the interface between load cell '{lc.name}' "
             f"and '{body.name}'", [FitParam("play.g", 1e-6, 3e-3, 1e-4)], build,
             lambda v: {"gap": v["play.g"]}, ("force zero crossing", "velocity reversal"),
-            ("N",), adds="play"))
+            ("N",), adds="play", rough=True))
     return out
 
 

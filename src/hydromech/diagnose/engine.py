@@ -324,9 +324,11 @@ def diagnose(system: System, recording, inputs=(), outputs=(), candidates=None, 
     data_raw = data
     sensor = np.array([noise[ch] for ch in outputs])
 
+    t_end = grid[span][-1]
+
     def _run_raw(fmu, values=None, rtol=None):
         try:
-            return fitting._runner(_problem_like(problem, fmu)).run(values or {}, rtol=rtol)
+            return fitting._runner(_problem_like(problem, fmu)).run(values or {}, t_end, rtol)
         except Exception:
             return None
 
@@ -356,12 +358,13 @@ def diagnose(system: System, recording, inputs=(), outputs=(), candidates=None, 
         # (a sample-and-hold in the acquisition, a solver's tolerance): differences below it
         # do not make an effect "missing"
         problem.sigma = np.sqrt(chaos**2 + band_noise**2 + (MODEL_TOLERANCE * scale) ** 2)
+        n = sim.shape[0]
         problem.n_eff_ratio = float(np.mean([
-            fitting.effective_ratio((sim[:, j] - problem.data[:, j])[span])
+            fitting.effective_ratio((sim[:, j] - problem.data[:n, j])[span[:n]])
             for j in range(len(outputs))]))
         return f_c
 
-    f_c = calibrate(base_fmu, raw_nominal)
+    f_c = calibrate(base_fmu, raw_nominal[span])
     nominal = problem.filt(raw_nominal)
     units = {ch: system.outputs[ch][0].unit for ch in outputs}
     located = locate(grid, {ch: raw_nominal[:, j] for j, ch in enumerate(outputs)},
@@ -386,7 +389,7 @@ def diagnose(system: System, recording, inputs=(), outputs=(), candidates=None, 
             problems = {}
             for c in cands:
                 sys_c = c.build(current) if c.build else current
-                fmu = cache.fmu(f"{len(accepted)}:{c.key}" if c.build else f"{len(accepted)}:base",
+                fmu = cache.fmu(f"{round_}:{c.key}",
                                 sys_c) if c.build else current_fmu
                 problems[c.key] = (sys_c, _problem_like(problem, fmu))
             # screening: a few simulations each
@@ -403,7 +406,10 @@ def diagnose(system: System, recording, inputs=(), outputs=(), candidates=None, 
             for i, r in enumerate(ex.map(fitting.worker_fit, jobs)):
                 results[r.key] = r
                 progress(i + 1, len(jobs), f"fitting {r.key}")
-            ranked = sorted(((results[c.key], c) for c in to_fit if results[c.key].ok),
+            # a model parameter refitted to within its own uncertainty of the value it had is
+            # no finding (it only soaks up what the fit of an added effect left over)
+            ranked = sorted(((results[c.key], c) for c in to_fit
+                             if results[c.key].ok and not _insignificant(results[c.key], c)),
                             key=lambda rc: rc[0].sse_valid)
             if not ranked:
                 break
@@ -416,11 +422,19 @@ def diagnose(system: System, recording, inputs=(), outputs=(), candidates=None, 
                 r, c = rc
                 return fitting.criterion(r.sse_valid, n_valid, len(c.params) + c.complexity,
                                          problem.n_eff_ratio)
-            best_crit = min(crit(rc) for rc in ranked)
-            # candidates the data cannot tell apart: prefer one whose fit stays inside its
-            # physical bounds (a parameter pinned at a bound says the effect is not this one),
-            # then the simpler physics
-            close = [rc for rc in ranked if crit(rc) <= best_crit + AMBIGUITY]
+            # candidates the data cannot tell apart: the held-out residuals are in units of
+            # the irreducible error, so with known variance -2 log L is the effective chi^2
+            # (SSE times the effective sample ratio) and candidates within AMBIGUITY of the
+            # best BIC are alike.  Among them prefer a fit that stays inside its physical
+            # bounds (a parameter pinned at a bound says the effect is not this one), then
+            # the simpler physics
+            def bic_known(rc):
+                r, c = rc
+                n = max(n_valid * problem.n_eff_ratio, 30.0)
+                return (r.sse_valid * problem.n_eff_ratio
+                        + (len(c.params) + c.complexity) * np.log(n))
+            best_known = min(bic_known(rc) for rc in ranked)
+            close = [rc for rc in ranked if bic_known(rc) <= best_known + AMBIGUITY]
             r, c = min(close, key=lambda rc: (_pinned(*rc), rc[1].complexity, crit(rc)))
             crit_new = crit((r, c))
             crit_old = fitting.criterion(sse_cur, n_valid, 0, problem.n_eff_ratio)
@@ -438,7 +452,7 @@ def diagnose(system: System, recording, inputs=(), outputs=(), candidates=None, 
                 rejected.insert(0, effect)
                 break
             tried.add(c.key)
-            k = len(accepted) + 1
+            k = round_ + 1
             # the model now explains more, so the band where it is reproducible may have
             # changed (an added friction chatters): compare there from now on
             f_old = f_c
@@ -460,13 +474,18 @@ def diagnose(system: System, recording, inputs=(), outputs=(), candidates=None, 
             current_fmu = cache.fmu(f"accepted_{k}", current)
             sse_cur = sse_r
             effect.alternatives = alts
-            accepted.append(effect)
+            same = [a for a in accepted if a.effect == effect.effect and c.complexity == 0]
+            if same:            # a refit of an effect added before: one effect, better values
+                same[0].parameters, same[0].uncertainty = effect.parameters, effect.uncertainty
+                same[0].fmu_parameters = {**same[0].fmu_parameters, **effect.fmu_parameters}
+            else:
+                accepted.append(effect)
 
     # ---- final comparison on the whole record ---------------------------------------------------
     final_problem = _problem_like(problem, current_fmu)
     nominal = problem.filt(raw_nominal)             # in the final band
     nrmse_before = fitting.nrmse_by_channel(problem, nominal, everywhere)
-    improved = fitting.simulate(final_problem, {}) if accepted else nominal
+    improved = fitting.simulate(final_problem, {}, stop=grid[-1]) if accepted else nominal
     nrmse_after = fitting.nrmse_by_channel(final_problem, improved, np.ones(grid.size, bool))
     if accepted:
         accepted[-1].nrmse_after = nrmse_after
@@ -487,6 +506,14 @@ def diagnose(system: System, recording, inputs=(), outputs=(), candidates=None, 
 def _problem_like(problem: fitting.Problem, fmu) -> fitting.Problem:
     """The same fit problem (data, band, weights) for another compiled model."""
     return replace(problem, fmu=fmu)
+
+
+def _insignificant(r: fitting.FitResult, c: Candidate) -> bool:
+    """A change of model parameters (complexity 0) that stays within two standard deviations
+    of their values in the model."""
+    if c.complexity != 0:
+        return False
+    return all(abs(r.values[p.name] - p.initial) <= 2 * r.std.get(p.name, 0.0) for p in c.params)
 
 
 def _pinned(r: fitting.FitResult, c: Candidate) -> int:

@@ -71,7 +71,10 @@ def _runner(problem: Problem):
 
 
 def simulate(problem: Problem, values: dict, stop=None, rtol=None):
-    """Simulated channels (n, n_channels) or None when the FMU fails."""
+    """Simulated channels (n, n_channels) or None when the FMU fails.  stop [s]: end of the
+    run (default: the end of the held-out part; the rest of a long record is not needed)."""
+    if stop is None and problem.valid.any():
+        stop = problem.grid[problem.valid][-1]
     try:
         return problem.filt(_runner(problem).run(values, stop, rtol))
     except SimulationError:
@@ -147,7 +150,8 @@ def screen(problem: Problem, cand: Candidate, base: dict) -> tuple[float, np.nda
                 if c < best[0]:
                     best = (c, x)
                     break
-    for f in (0.25, 0.75):
+    grid = (np.arange(1, 12) / 12) if getattr(cand, "rough", False) else (0.25, 0.75)
+    for f in grid:
         x = np.r_[lo[0] + f * (hi[0] - lo[0]), x0[1:]]
         c = cost(resid(x))
         if c < best[0]:
