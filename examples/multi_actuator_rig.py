@@ -39,14 +39,9 @@ def bridge_matrices(n_bays: int, p: dict, masses) -> tuple[np.ndarray, np.ndarra
     lumped ``masses`` [kg] (one per bay) at the bay midpoints; and the DOF index of each
     midpoint's translation."""
     n_el = ELEMENTS_PER_BAY * n_bays
-    Me, Ke = st.beam_element_matrices(p["L"] / ELEMENTS_PER_BAY, p["E_b"], p["I"], p["rho_b"],
-                                      p["A_b"])
-    n = 2 * (n_el + 1)
-    M, K = np.zeros((n, n)), np.zeros((n, n))
-    for e in range(n_el):
-        s = slice(2 * e, 2 * e + 4)
-        M[s, s] += Me
-        K[s, s] += Ke
+    M, K = st.assemble_beam(p["L"] / ELEMENTS_PER_BAY, p["E_b"], p["I"], p["rho_b"], p["A_b"],
+                            n_el)
+    n = M.shape[0]
     keep = np.r_[2:n - 2]                     # both ends clamped: translation and rotation
     M, K = M[np.ix_(keep, keep)], K[np.ix_(keep, keep)]
     mid = [2 * (ELEMENTS_PER_BAY * k + ELEMENTS_PER_BAY // 2) - 2 for k in range(n_bays)]

@@ -2,24 +2,11 @@
 import sympy as sp
 from sympy import Eq
 
-from hydromech import Component, System, Param
+from hydromech import Component, System
 from hydromech.compiler import eliminate_aliases, extract_events, flatten, reduce_index, sort_blocks
 from hydromech.components import hydraulic as hy
 from hydromech.components import translational as tr
 from hydromech.core import Flange
-
-
-class Lever(Component):
-    """Ideal lever: flange_b moves n times flange_a; power balance f_a + n f_b = 0."""
-    n = Param(2.0, "", "ratio")
-
-    def setup(self):
-        self.flange_a = self.add_port(Flange, "flange_a")
-        self.flange_b = self.add_port(Flange, "flange_b")
-
-    def equations(self):
-        return [Eq(self.flange_b.s, self.n * self.flange_a.s),
-                Eq(self.flange_a.f + self.n * self.flange_b.f, 0)]
 
 
 def lever_system():
@@ -28,7 +15,7 @@ def lever_system():
     m2 = s.add(tr.Mass("m2", m=0.5))
     k = s.add(tr.Spring("k", c=100.0))
     fx = s.add(tr.Fixed("fx"))
-    lv = s.add(Lever("lv", n=2.0))
+    lv = s.add(tr.Lever("lv", n=2.0))
     s.connect(k.flange_a, fx.flange)
     s.connect(k.flange_b, m1.flange, lv.flange_a)
     s.connect(lv.flange_b, m2.flange)

@@ -21,19 +21,6 @@ def mass_spring_damper(m=2.0, c=800.0, d=4.0, x0=0.01):
     return s
 
 
-class Lever(Component):
-    """Ideal lever: flange_b moves n times flange_a; power balance f_a + n f_b = 0."""
-    n = Param(2.0, "", "ratio")
-
-    def setup(self):
-        self.flange_a = self.add_port(Flange, "flange_a")
-        self.flange_b = self.add_port(Flange, "flange_b")
-
-    def equations(self):
-        return [Eq(self.flange_b.s, self.n * self.flange_a.s),
-                Eq(self.flange_a.f + self.n * self.flange_b.f, 0)]
-
-
 def rigid_masses(m1=1.0, m2=3.0, c=400.0, x0=0.02, lever=None):
     """Two masses rigidly joined (directly, or through a lever of ratio n) on a spring."""
     s = System("rigid" if lever is None else "lever")
@@ -46,7 +33,7 @@ def rigid_masses(m1=1.0, m2=3.0, c=400.0, x0=0.02, lever=None):
     if lever is None:
         s.connect(a.flange, b.flange)
     else:
-        lv = s.add(Lever("lv", n=lever))
+        lv = s.add(tr.Lever("lv", n=lever))
         s.connect(a.flange, lv.flange_a)
         s.connect(lv.flange_b, b.flange)
     s.add_output("x", a.s, unit="m")

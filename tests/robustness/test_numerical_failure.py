@@ -21,15 +21,6 @@ from hydromech.components import translational as tr
 P_ATM = 101325.0     # [Pa] gauge pressure of absolute vacuum is -P_ATM
 
 
-class VolumeAboveVacuum(hy.Volume):
-    """A Volume whose gauge pressure p [Pa] declares its physical range p >= -P_ATM: below
-    vacuum the oil has cavitated and the model no longer describes it."""
-
-    def setup(self):
-        super().setup()
-        self.vars["p"].min = -P_ATM
-
-
 class Runaway(Component):
     """dx/dt = k x^2 [1/s]: x(t) = x0 / (1 - k x0 t) reaches infinity at t = 1 / (k x0).
 
@@ -58,17 +49,19 @@ class NoRealRoot(Component):
 
 
 def cylinder_without_stops():
-    """A 100 kg mass at 60 m/s on the rod of a cylinder without end stops: its kinetic energy
-    (180 kJ) exceeds what chamber B can take (E V_B ~ 81 kJ), so V_B = V_0 - A_p x reaches zero
-    and p_B' = E / V_B (...) goes to infinity at t ~ 2.37 ms."""
+    """A 100 kg mass at 60 m/s on the rod of a cylinder without end stops, chamber A at 210
+    bar: its kinetic energy (180 kJ) exceeds what chamber B can take (E V_B ~ 81 kJ), so
+    V_B = V_0 - A_p x reaches zero and p_B' = E / V_B (...) goes to infinity at t = 2.265 ms
+    (scipy LSODA at rtol 1e-10 on the same three equations, to p_B = 1e11 Pa)."""
     s = System("zero_volume")
     cyl = s.add(hy.DoubleActingCylinder("cyl", A_p=5e-4, V_0=6.26e-5, S=0.125, K_stop=0.0,
                                         D_stop=0.0))
     m = s.add(tr.Mass("m", m=100.0, v0=60.0))
-    va = s.add(hy.Volume("va", V=1e-5))
+    # chamber A is fed from a 210 bar supply: a closed volume would cavitate at once
+    sa = s.add(hy.PressureSource("sa", p=210e5))
     vb = s.add(hy.Volume("vb", V=1e-6))
     s.connect(cyl.flange, m.flange)
-    s.connect(cyl.port_A, va.port)
+    s.connect(cyl.port_A, sa.port)
     s.connect(cyl.port_B, vb.port)
     s.add_output("x", m.s, unit="m")
     s.add_output("p_B", cyl.p_B, unit="Pa")
@@ -118,7 +111,7 @@ def test_zero_chamber_volume_fails_the_step_naming_time_and_state(export, tmp_pa
         hydromech.simulate(fmu, stop_time=0.1, output=["x", "p_B"], output_interval=1e-4)
     assert time.perf_counter() - t0 < 30.0                  # bounded: no endless shrinking
     msg = str(e.value)
-    assert "stopped at t = 0.0023" in msg                    # when
+    assert "stopped at t = 0.00226" in msg                   # when
     assert "cyl.p_B" in msg                                  # which state
     # the instance itself: fmi2Discard, and what it reports at its last good point is finite
     inst, vr = slave(fmu, tmp_path)
@@ -130,7 +123,7 @@ def test_zero_chamber_volume_fails_the_step_naming_time_and_state(export, tmp_pa
             inst.doStep(k * 1e-4, 1e-4)
     assert step.value.status == fmi2Discard
     t_last = inst.getRealStatus(fmi2LastSuccessfulTime)
-    assert 0.0023 < t_last < 0.0024
+    assert 0.00225 < t_last < 0.002266
     assert np.all(np.isfinite(inst.getReal([vr["x"], vr["p_B"]])))
     inst.terminate()
     inst.freeInstance()
@@ -140,7 +133,7 @@ def test_zero_chamber_volume_fails_the_step_naming_time_and_state(export, tmp_pa
 def test_pressure_below_vacuum_fails_where_the_range_is_declared(export, fmi_type):
     """The undeclared library Volume runs on to -41 bar, which is why a component states its
     range; with it, leaving the range is a failed step naming variable, value and time."""
-    fmu = export(piston_pulling_a_volume(VolumeAboveVacuum))
+    fmu = export(piston_pulling_a_volume(hy.Volume))
     with pytest.raises(SimulationError, match=r"vol\.p = -[0-9.e+]+ left its valid range "
                                               r"\[-101325, inf\] at t = [0-9.e-]+ s"):
         hydromech.simulate(fmu, stop_time=0.05, output=["p"], output_interval=1e-3,
@@ -148,7 +141,7 @@ def test_pressure_below_vacuum_fails_where_the_range_is_declared(export, fmi_typ
 
 
 def test_declared_range_is_in_the_model_description(export):
-    md = read_model_description(str(export(piston_pulling_a_volume(VolumeAboveVacuum))))
+    md = read_model_description(str(export(piston_pulling_a_volume(hy.Volume))))
     (p,) = [v for v in md.modelVariables if v.name == "vol.p"]
     assert float(p.min) == -P_ATM and p.max is None
 

@@ -169,7 +169,8 @@ def _partial(expr, s):
     try:
         return sp.diff(expr, s)
     except ModelError:
-        frozen = {f: sp.Dummy() for f in expr.atoms(TableDerivative)
+        # in a stable order (atoms() is a set): the Dummies are numbered as they are made
+        frozen = {f: sp.Dummy() for f in sorted(expr.atoms(TableDerivative), key=str)
                   if table_data(int(f.args[0]))[2] != "cosine"}
         back = {d: f for f, d in frozen.items()}
         return sp.diff(expr.xreplace(frozen), s).xreplace(back)
@@ -358,7 +359,9 @@ def _jacobian(model, lay, names, levels):
     def chain(expr, own=()):
         """{column: d expr / d known} through the dependencies already in D."""
         out = {}
-        for s in expr.free_symbols:
+        # by name: the columns' order numbers the temporaries, and the order of the sums can
+        # round differently; free_symbols is a set, ordered by PYTHONHASHSEED
+        for s in sorted(expr.free_symbols, key=str):
             if s in own:
                 continue
             if s is time:

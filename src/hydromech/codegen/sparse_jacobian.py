@@ -40,7 +40,8 @@ def _partials(expr, symbols, partial):
     try:
         out = _term_partials(expr, symbols)
     except ModelError:          # a table slope that c_model's _partial knows how to freeze
-        out = {s: partial(expr, s) for s in expr.free_symbols & set(symbols)}
+        # by name, as partials() does: the order numbers the P[] entries of the table
+        out = {s: partial(expr, s) for s in sorted(expr.free_symbols & set(symbols), key=str)}
     return {s: p for s, p in out.items() if p != 0}
 
 

@@ -46,18 +46,24 @@ def sort_blocks(model) -> list[Block]:
     """Match equations to unknowns and return the blocks in evaluation order."""
     params, inputs = set(model.params), set(model.inputs)
     states = set(model.states)
-    incidence = [unknowns_of(eq.expr, params, inputs) - states for eq in model.equations]
-    unknowns = set().union(*incidence) if incidence else set()
+    # each equation's unknowns by name: the matching and the block order depend on the order
+    # of nodes and edges, and a set's order changes with PYTHONHASHSEED
+    incidence = [sorted(unknowns_of(eq.expr, params, inputs) - states, key=str)
+                 for eq in model.equations]
+    unknowns = sorted(set().union(*incidence), key=str) if incidence else []
     n = len(model.equations)
+    # integer nodes (equations 0..n-1, then the unknowns): hopcroft_karp_matching iterates a
+    # set of the nodes, ordered by PYTHONHASHSEED for tuples of strings or symbols
+    node = {v: n + k for k, v in enumerate(unknowns)}
     g = nx.Graph()
-    top = [("eq", i) for i in range(n)]
+    top = list(range(n))
     g.add_nodes_from(top)
-    g.add_nodes_from(("var", v) for v in unknowns)
+    g.add_nodes_from(node.values())
     for i, inc in enumerate(incidence):
-        g.add_edges_from((("eq", i), ("var", v)) for v in inc)
+        g.add_edges_from((i, node[v]) for v in inc)
     match = nx.bipartite.hopcroft_karp_matching(g, top_nodes=top)
-    unmatched = [i for i in range(n) if ("eq", i) not in match]
-    free_vars = [v for v in unknowns if ("var", v) not in match]
+    unmatched = [i for i in range(n) if i not in match]
+    free_vars = [v for v in unknowns if node[v] not in match]
     if unmatched or free_vars or len(unknowns) != n:
         eqs = "; ".join(f"{model.equations[i].expr} = 0 [{model.equations[i].origin}]"
                         for i in unmatched[:6])
@@ -65,7 +71,7 @@ def sort_blocks(model) -> list[Block]:
                          + (f": equations with nothing to determine: {eqs}" if eqs else "")
                          + (f"; undetermined: {', '.join(sorted(map(str, free_vars)))}"
                             if free_vars else ""))
-    var_of = {i: match[("eq", i)][1] for i in range(n)}
+    var_of = {i: unknowns[match[i] - n] for i in range(n)}
     eq_of = {v: i for i, v in var_of.items()}
     dep = nx.DiGraph()
     dep.add_nodes_from(range(n))

@@ -107,7 +107,7 @@ def flatten(system) -> FlatModel:
 
 def _check_symbols(expr, known, where):
     from ..core.variables import der_order, time
-    for s in expr.free_symbols:
+    for s in sorted(expr.free_symbols, key=str):    # by name: the same symbol reported each run
         base, _ = der_order(s)
         if s is time or base in known:
             continue

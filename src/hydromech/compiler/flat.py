@@ -66,13 +66,15 @@ def partials(expr: sp.Expr, symbols) -> dict:
     by the symbols it contains, so the cost grows with the size of ``expr`` rather than with
     its size times its number of symbols."""
     wanted = expr.free_symbols & set(symbols)
+    # keys by name: callers number temporaries and sum terms in this order, and a set's order
+    # changes with PYTHONHASHSEED
     if not isinstance(expr, sp.Add):
-        return {s: _diff_term(expr, s) for s in wanted}
+        return {s: _diff_term(expr, s) for s in sorted(wanted, key=str)}
     terms: dict = {}
     for a in expr.args:
         for s in a.free_symbols & wanted:
             terms.setdefault(s, []).append(a)
-    return {s: sp.Add(*[_diff_term(a, s) for a in args]) for s, args in terms.items()}
+    return {s: sp.Add(*[_diff_term(a, s) for a in terms[s]]) for s in sorted(terms, key=str)}
 
 
 def _diff_term(term, s):

@@ -44,16 +44,19 @@ def check_balance(flat: FlatModel) -> None:
     if n_eq == n_un and not unused:
         return
     # A maximum matching where states may also be matched tells which side is in excess.
+    # integer nodes, variables numbered by name: hopcroft_karp_matching iterates a set of the
+    # nodes, ordered by PYTHONHASHSEED for tuples of strings and symbols
+    cand = sorted(unknowns | states, key=str)
+    node = {v: n_eq + k for k, v in enumerate(cand)}
     g = nx.Graph()
-    eq_nodes = [("eq", i) for i in range(n_eq)]
+    eq_nodes = list(range(n_eq))
     g.add_nodes_from(eq_nodes)
-    cand = unknowns | states
-    g.add_nodes_from(("var", v) for v in cand)
+    g.add_nodes_from(node.values())
     for i, inc in enumerate(incidence):
-        g.add_edges_from((("eq", i), ("var", v)) for v in inc if v in cand)
+        g.add_edges_from((i, node[v]) for v in sorted(inc, key=str) if v in node)
     m = nx.bipartite.hopcroft_karp_matching(g, top_nodes=eq_nodes)
-    free_eqs = [flat.equations[i] for (_, i) in eq_nodes if ("eq", i) not in m]
-    free_vars = [v for v in unknowns if ("var", v) not in m]
+    free_eqs = [flat.equations[i] for i in eq_nodes if i not in m]
+    free_vars = [v for v in cand if v in unknowns and node[v] not in m]
     head = (f"system '{flat.name}' is {'over' if n_eq > n_un else 'under'}-determined: "
             f"{n_eq} equations for {n_un} unknowns")
     if n_eq < n_un or (n_eq == n_un and unused):
@@ -70,10 +73,14 @@ class _Pantelides:
         self.params, self.inputs = set(flat.params), set(flat.inputs)
         self.eqs: list[Equation] = list(flat.equations)
         self.inc = [unknowns_of(e.expr, self.params, self.inputs) for e in self.eqs]
+        # each equation's unknowns by name: _augment matches the first free one, and a set's
+        # order changes with PYTHONHASHSEED
+        self.inc_order = [sorted(inc, key=str) for inc in self.inc]
         self.B: list[int | None] = [None] * len(self.eqs)       # eq -> its derivative eq
-        allvars = set(flat.vars) - self.inputs
-        for inc in self.inc:
-            allvars |= inc
+        # a dict as an ordered set: the variables in model order, then the derivatives
+        allvars = dict.fromkeys(v for v in flat.vars if v not in self.inputs)
+        for inc in self.inc_order:
+            allvars.update(dict.fromkeys(inc))
         self.A: dict[sp.Symbol, sp.Symbol | None] = {v: None for v in allvars}
         for v in list(allvars):
             if is_der(v):
@@ -90,7 +97,7 @@ class _Pantelides:
 
     def _augment(self, i, ceq, cvar):
         ceq.add(i)
-        cands = [v for v in self.inc[i] if self.A.get(v) is None]
+        cands = [v for v in self.inc_order[i] if self.A.get(v) is None]
         for v in cands:
             if v not in self.assign:
                 self.assign[v] = i
@@ -115,6 +122,7 @@ class _Pantelides:
                              "through a dynamic element (e.g. a spring or a filter) instead")
         self.eqs.append(Equation(d, eq.origin, eq.level + 1, i))
         self.inc.append(unknowns_of(d, self.params, self.inputs))
+        self.inc_order.append(sorted(self.inc[-1], key=str))
         self.B.append(None)
         self.B[i] = len(self.eqs) - 1
         return len(self.eqs) - 1
@@ -133,11 +141,13 @@ class _Pantelides:
                         + "; ".join(f"{self.eqs[e].expr} = 0 [{self.eqs[e].origin}]"
                                     for e in sorted(ceq)[:8])
                         + f" cannot all be satisfied by the variables {_describe(cvar)}")
+                # by name and by equation index: the order of the new equations and variables
+                cvar = sorted(cvar, key=str)
                 for v in cvar:
                     dv = der(v)
                     self.A[v] = dv
                     self.A.setdefault(dv, None)
-                for e in ceq:
+                for e in sorted(ceq):
                     self._differentiate(e)
                 for v in cvar:
                     self.assign[self.A[v]] = self.B[self.assign[v]]
@@ -157,18 +167,7 @@ def _dummy_derivatives(p: _Pantelides, var_info) -> set[sp.Symbol]:
     E = [i for i, b in enumerate(p.B) if b is None and p.eqs[i].level > 0]
     cands = {v for i in E for v in p.inc[i] if is_der(v) and p.A.get(v) is None}
     while E:
-        g = nx.Graph()
-        top = [("eq", i) for i in E]
-        g.add_nodes_from(top)
-        for i in E:
-            for v in p.inc[i]:
-                if v in cands:
-                    g.add_edge(("eq", i), ("var", v), weight=cost(v))
-        try:
-            m = nx.bipartite.minimum_weight_full_matching(g, top_nodes=top) if g.edges else {}
-        except ValueError:
-            m = {}
-        chosen = {m[n][1] for n in top if n in m}
+        chosen = _min_cost_matching(E, p.inc_order, cands, cost)
         if len(chosen) < len(E):
             raise ModelError(f"system '{p.flat.name}': index reduction found no consistent "
                              "set of dummy derivatives for "
@@ -178,6 +177,30 @@ def _dummy_derivatives(p: _Pantelides, var_info) -> set[sp.Symbol]:
              and p.eqs[p.eqs[i].parent].level > 0]
         cands = {integral_of(v) for v in chosen if is_der(integral_of(v))}
     return dummies
+
+
+def _min_cost_matching(E, inc_order, cands, cost) -> set[sp.Symbol]:
+    """The candidates matched to the equations E by a minimum-cost full matching (as networkx's
+    minimum_weight_full_matching), or fewer when there is none.  Done here because networkx
+    orders the matrix by a set of the nodes (PYTHONHASHSEED) and equal costs are broken by that
+    order: rows go in the order of E, columns by name."""
+    import numpy as np
+    from scipy.optimize import linear_sum_assignment
+
+    cols = sorted({v for i in E for v in inc_order[i] if v in cands}, key=str)
+    if not cols:
+        return set()
+    col = {v: k for k, v in enumerate(cols)}
+    weights = np.full((len(E), len(cols)), np.inf)
+    for r, i in enumerate(E):
+        for v in inc_order[i]:
+            if v in col:
+                weights[r, col[v]] = cost(v)
+    try:
+        _, picked = linear_sum_assignment(weights)
+    except ValueError:              # no full matching
+        return set()
+    return {cols[k] for k in picked}
 
 
 def reduce_index(flat: FlatModel) -> FlatModel:
@@ -193,7 +216,8 @@ def reduce_index(flat: FlatModel) -> FlatModel:
     order = {v: k for k, v in enumerate(flat.vars)}
     states = sorted((v for v, dv in p.A.items() if dv is not None and dv in present
                      and dv not in dummies and v in present | set(flat.vars)),
-                    key=lambda v: (order.get(der_order(v)[0], len(order)), der_order(v)[1]))
+                    key=lambda v: (order.get(der_order(v)[0], len(order)), der_order(v)[1],
+                                   str(v)))
     out = flat.copy(equations=p.eqs)
     out.alias_info = getattr(flat, "alias_info", {})
     out.indicators = getattr(flat, "indicators", [])

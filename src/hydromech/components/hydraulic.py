@@ -11,6 +11,9 @@ from ..core import Component, Flange, HydraulicPort, ModelError, Param
 from .signal import saturate
 from .translational import stop_force
 
+#: [Pa] atmospheric pressure: gauge pressures below -P_ATM are below absolute vacuum
+P_ATM = 101325.0
+
 
 class TwoPort(Component):
     """Partial model: port_a, port_b with dp = port_a.p - port_b.p [Pa] and the flow
@@ -125,7 +128,7 @@ class Volume(Component):
     def setup(self):
         self.port = self.add_port(HydraulicPort, "port")
         self.p = self.variable("p", "Pa", "pressure", start=self._p0, nominal=1e7,
-                               state_select="prefer")
+                               state_select="prefer", min=-P_ATM)   # vacuum: cavitation
 
     def equations(self):
         return [Eq(self.port.p, self.p), Eq(self.der(self.p), self.E / self.V * self.port.q)]
@@ -205,10 +208,12 @@ class DoubleActingCylinder(Component):
         self.port_A = self.add_port(HydraulicPort, "port_A")
         self.port_B = self.add_port(HydraulicPort, "port_B")
         self.flange = self.add_port(Flange, "flange")
+        # below absolute vacuum the oil has cavitated and the model no longer holds: the FMU
+        # refuses such a step and names the chamber
         self.p_A = self.variable("p_A", "Pa", "pressure in chamber A", start=self._p0[0],
-                                 nominal=1e7, state_select="prefer")
+                                 nominal=1e7, state_select="prefer", min=-P_ATM)
         self.p_B = self.variable("p_B", "Pa", "pressure in chamber B", start=self._p0[1],
-                                 nominal=1e7, state_select="prefer")
+                                 nominal=1e7, state_select="prefer", min=-P_ATM)
         self.x = self.variable("x", "m", "rod position from the centre", nominal=1e-3)
         self.v = self.variable("v", "m/s", "rod velocity", nominal=1e-2)
         self.F_stop = self.variable("F_stop", "N", "end-stop force on the rod", nominal=1e3)

@@ -39,6 +39,19 @@ def beam_element_matrices(l: float, E: float, I: float, rho: float, A: float):
     return Me, Ke
 
 
+def assemble_beam(l: float, E: float, I: float, rho: float, A: float, n_el: int):
+    """Free-free M, K [kg, N/m] of n_el equal cubic elements of length l [m] in a row, DOFs
+    (w_0, theta_0, ..., w_n_el, theta_n_el) from node 0; remove DOFs to clamp."""
+    Me, Ke = beam_element_matrices(l, E, I, rho, A)
+    n = 2 * (n_el + 1)
+    M, K = np.zeros((n, n)), np.zeros((n, n))
+    for e in range(n_el):
+        s = slice(2 * e, 2 * e + 4)
+        M[s, s] += Me
+        K[s, s] += Ke
+    return M, K
+
+
 def cantilever_beam_matrices(L: float, E: float, I: float, rho: float, A: float, n_el: int,
                              m_tip: float = 0.0):
     """Assembled M, K [kg, N/m] of a uniform beam of length L [m] in n_el equal cubic
@@ -53,13 +66,7 @@ def cantilever_beam_matrices(L: float, E: float, I: float, rho: float, A: float,
     if not (np.isfinite(m_tip) and m_tip >= 0):
         raise ModelError(f"beam: m_tip = {m_tip!r} kg must be >= 0")
     n_el = int(n_el)
-    Me, Ke = beam_element_matrices(L / n_el, E, I, rho, A)
-    n = 2 * (n_el + 1)
-    M, K = np.zeros((n, n)), np.zeros((n, n))
-    for e in range(n_el):
-        s = slice(2 * e, 2 * e + 4)
-        M[s, s] += Me
-        K[s, s] += Ke
+    M, K = assemble_beam(L / n_el, E, I, rho, A, n_el)
     M, K = M[2:, 2:], K[2:, 2:]          # clamped root
     M[-2, -2] += m_tip
     return M, K

@@ -110,6 +110,23 @@ class Fixed(Component):
         return [Eq(self.flange.s, self.s0)]
 
 
+class Lever(Component):
+    """Ideal, massless lever (Modelica's IdealLever): flange_b moves n times as far as flange_a,
+    s_b = n s_a [m], and no power is stored, f_a + n f_b = 0 [N].  Coupling two masses through
+    it makes their positions dependent: a higher-index system that index reduction resolves.
+
+    Parameters: n [-] ratio.  Ports: flange_a, flange_b"""
+    n = Param(2.0, "", "lever ratio s_b / s_a")
+
+    def setup(self):
+        self.flange_a = self.add_port(Flange, "flange_a")
+        self.flange_b = self.add_port(Flange, "flange_b")
+
+    def equations(self):
+        return [Eq(self.flange_b.s, self.n * self.flange_a.s),
+                Eq(self.flange_a.f + self.n * self.flange_b.f, 0)]
+
+
 class Force(Component):
     """Ideal force source: pushes flange with the input signal f [N] (positive in +s).
 
