@@ -17,7 +17,6 @@ from dataclasses import dataclass, field
 import sympy as sp
 from sympy.simplify.cse_main import tree_cse
 
-from ..compiler.events import is_mode, mode_index
 from ..compiler.model import CompiledModel
 from ..core.errors import ModelError
 from ..core.functions import TableDerivative, table_data
@@ -393,17 +392,8 @@ def _jacobian(model, lay, names, levels):
         D[v] = dv
 
     # only blocks that feed a row of the Jacobian (a derivative or an output) are differentiated
-    needed = {der(x) for x in model.states} | set(model.outputs)
-    for a, e in model.aliases.items():
-        if a in needed:
-            needed |= e.free_symbols
-    used = [False] * len(model.blocks)
-    for i in range(len(model.blocks) - 1, -1, -1):
-        b = model.blocks[i]
-        if needed & set(b.unknowns):
-            used[i] = True
-            for r in b.residuals:
-                needed |= r.free_symbols
+    from .sparse_jacobian import used_blocks
+    used = used_blocks(model)
     for lvl in sorted(set(levels)):
         idx = [i for i, l in enumerate(levels) if l == lvl and used[i]]
         pairs = []

@@ -22,7 +22,6 @@ columns at once, as the unrolled form does.
 """
 from __future__ import annotations
 
-import sympy as sp
 
 from ..compiler.flat import partials as _term_partials
 from ..core.errors import ModelError
@@ -45,8 +44,9 @@ def _partials(expr, symbols, partial):
     return {s: p for s, p in out.items() if p != 0}
 
 
-def _used_blocks(model):
-    """Which blocks feed a row of the Jacobian (a derivative or an output), as in c_model."""
+def used_blocks(model) -> list[bool]:
+    """Which blocks feed a row of the Jacobian (a derivative or an output): only those are
+    differentiated, by either form of hm_jacobian."""
     needed = {der(x) for x in model.states} | set(model.outputs)
     for a, e in model.aliases.items():
         if a in needed:
@@ -69,7 +69,7 @@ def unrolled_size(model) -> int:
     cols = {x: 1 << i for i, x in enumerate(model.states)}
     cols.update({u: 1 << (nx + j) for j, u in enumerate(model.inputs)})
     tbit = 1 << (nx + nu)
-    used = _used_blocks(model)
+    used = used_blocks(model)
     size = 0
     for i, b in enumerate(model.blocks):
         if not used[i]:
@@ -209,7 +209,7 @@ def vector_jacobian(model, lay, names, levels, emitter, partial):
         for v, cols, terms in pending:
             accumulate(new_vec(v, cols), cols, terms)
 
-    used = _used_blocks(model)
+    used = used_blocks(model)
     run_from = 0
     for lvl in sorted(set(levels)):
         idx = [i for i, l in enumerate(levels) if l == lvl and used[i]]

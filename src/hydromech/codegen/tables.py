@@ -1,8 +1,6 @@
 """C for the interpolation tables used by a model (see hydromech.core.functions.table)."""
 from __future__ import annotations
 
-import sympy as sp
-
 from ..core.functions import Table, TableDerivative, table_data
 
 
