@@ -34,7 +34,8 @@ def steady_state(fmu, start_values: dict | None = None, *, time: float = 0.0,
     unzip = extract(path)
     m = FMU2Model(guid=md.guid, unzipDirectory=unzip,
                   modelIdentifier=md.modelExchange.modelIdentifier, instanceName="steady")
-    m.instantiate()
+    from .fmi_log import callbacks
+    m.instantiate(callbacks=callbacks("steady"))
     try:
         m.setupExperiment(startTime=time)
         for name, value in (start_values or {}).items():

@@ -6,6 +6,8 @@ import os
 
 import numpy as np
 
+from .fmi_log import keep_logger_alive
+
 from .core.errors import SimulationError
 
 log = logging.getLogger(__name__)
@@ -67,6 +69,8 @@ def simulate(fmu, stop_time: float = 1.0, *, start_time: float = 0.0, start_valu
                                     input, output_interval, tolerance, logger)
         except Exception as exc:
             raise _failure(f"simulation of {name} failed", exc, messages) from exc
+        finally:
+            keep_logger_alive()      # fmpy's log proxy pointed at this call's logger
         _check_result(result, name, stop_time, messages)
         return result
     try:
@@ -77,6 +81,8 @@ def simulate(fmu, stop_time: float = 1.0, *, start_time: float = 0.0, start_valu
                                    solver=solver, logger=logger, **kwargs)
     except Exception as exc:     # fmpy raises plain Exceptions for FMI errors
         raise _failure(f"simulation of {name} failed", exc, messages) from exc
+    finally:
+        keep_logger_alive()          # fmpy's log proxy pointed at this call's logger
     _check_result(result, name, stop_time, messages)
     return result
 

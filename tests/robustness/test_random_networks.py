@@ -17,7 +17,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import hydromech
-from hydromech import ModelError
+from hydromech import ModelError, SimulationError
 from random_networks import DEFECTS, build, build_defect, hydraulic, invalid_networks, mechanical
 
 COUNTS = {"valid": 0, "energy": 0, "invalid": 0}
@@ -73,9 +73,16 @@ def test_random_mechanical_networks_compile_export_and_run(net, fmu_dir):
 @given(net=hydraulic())
 def test_random_hydraulic_networks_compile_export_and_run(net, fmu_dir):
     """Volumes, sources, orifices, resistances, volume-less nodes (algebraic loops) and pistons
-    driving a mass."""
-    res = hydromech.simulate(export(build(net, name="hyd"), fmu_dir), stop_time=0.01,
-                             output_interval=1e-3)
+    driving a mass.  A piston can pull a volume below absolute vacuum, where the oil cavitates
+    and the model no longer holds: then the run must end in a SimulationError naming that
+    pressure (its declared range), never in NaN or a crash."""
+    fmu = export(build(net, name="hyd"), fmu_dir)
+    try:
+        res = hydromech.simulate(fmu, stop_time=0.01, output_interval=1e-3)
+    except SimulationError as e:
+        assert re.search(r"vol\d+\.p = -[0-9.e+]+ left its valid range \[-101325,", str(e)), e
+        COUNTS["cavitated"] = COUNTS.get("cavitated", 0) + 1
+        return
     assert all(np.all(np.isfinite(res[f])) for f in res.dtype.names)
     COUNTS["valid"] += 1
 

@@ -222,7 +222,6 @@ class _Session:
 
         self.md = md
         self.nx = len(state_vrs)
-        self.log = []
         self.fmu = FMU2Model(guid=md.guid, unzipDirectory=unzipdir,
                              modelIdentifier=md.modelExchange.modelIdentifier,
                              instanceName="hydromech_linearise")
@@ -253,30 +252,15 @@ class _Session:
     def error(self, exc, doing):
         """A SimulationError saying what failed, with the FMU's own messages."""
         self.failed = True                  # an instance in the error state is only freed
-        log = "; ".join(self.log[-5:])
+        log = "; ".join(text for status, _, text in self._messages[-5:] if status > 0)
         return SimulationError(f"linearise: {self.md.modelName}: {doing} failed: {exc}"
                                + (f"; the FMU says: {log}" if log else ""))
 
     def _make_callbacks(self):
-        from ctypes import byref
-
-        from fmpy.fmi2 import (calloc, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                               fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, free)
-
-        def logger(component, instance_name, status, category, message):
-            if status > 0:                       # warnings and worse
-                self.log.append(message.decode("utf-8", "replace"))
-
-        cb = fmi2CallbackFunctions()
-        cb.logger = fmi2CallbackLoggerTYPE(logger)
-        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        try:
-            from fmpy.logging import addLoggerProxy
-            addLoggerProxy(byref(cb))            # formats the variadic message in C
-        except Exception:
-            pass
-        return cb
+        from ..fmi_log import callbacks, messages_of
+        self._messages = messages_of("hydromech_linearise")
+        self._messages.clear()
+        return callbacks("hydromech_linearise")
 
     def _event_iteration(self):
         for _ in range(100):

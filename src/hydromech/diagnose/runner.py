@@ -11,6 +11,7 @@ import os
 import numpy as np
 
 from ..core.errors import SimulationError
+from ..fmi_log import callbacks, keep_logger_alive, messages_of
 
 
 class Runner:
@@ -36,7 +37,9 @@ class Runner:
         self._fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self._dir,
                               modelIdentifier=self.md.coSimulation.modelIdentifier,
                               instanceName="diagnosis")
-        self._fmu.instantiate()
+        self._callbacks = callbacks("diagnosis")        # must outlive the instance
+        self._messages = messages_of("diagnosis")
+        self._fmu.instantiate(callbacks=self._callbacks)
         self._fresh = True
 
     def has(self, name: str) -> bool:
@@ -53,6 +56,8 @@ class Runner:
         t = self.times
         if stop is not None:
             t = t[t <= stop + 1e-12]
+        keep_logger_alive()     # an fmpy call elsewhere in this process may have moved it
+        del self._messages[:]
         try:
             f.setupExperiment(tolerance=rtol or self.rtol, startTime=float(t[0]))
             if params:
@@ -68,8 +73,9 @@ class Runner:
                 now += h                    # the same sum the FMU forms, so they agree
                 out[i] = f.getReal(self.out_vr)
         except Exception as exc:
+            said = "; ".join(text for status, _, text in self._messages[-2:] if status > 0)
             raise SimulationError(f"{os.path.basename(self.path)} failed with {params}: "
-                                  f"{exc}") from None
+                                  f"{said or exc}") from None
         return out
 
     def close(self):
