@@ -4,6 +4,7 @@ instantiated with fmpy's default callbacks, hydromech's diagnosis runner, a work
 this process -- then called freed memory and crashed the host (found by the diagnosis tests:
 a fit that drove a chamber below vacuum logged the refused step).  Each case runs in a child
 interpreter, so a crash fails the test instead of ending the test run."""
+import os
 import subprocess
 import sys
 import textwrap
@@ -14,28 +15,15 @@ SCRIPT = textwrap.dedent(r'''
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
     import hydromech
-    from hydromech import System, SimulationError
-    from hydromech.components import hydraulic as hy, signal as sg, translational as tr
+    from hydromech import SimulationError
+    from hydromech.components import hydraulic as hy
     from hydromech.diagnose.runner import Runner
 
-    def cavitating(name):
-        """2 kN pull on a piston over a closed 10 cm3 volume: below vacuum within 0.05 ms."""
-        s = System(name)
-        pist = s.add(hy.Piston("pist", A=1e-3))
-        vol = s.add(hy.Volume("vol", V=1e-5, p0=1e5))
-        tank = s.add(hy.Tank("tank"))
-        m = s.add(tr.Mass("m", m=1.0))
-        f = s.add(tr.Force("f"))
-        pull = s.add(sg.Constant("pull", k=2e3))
-        s.connect(pist.port_A, vol.port)
-        s.connect(pist.port_B, tank.port)
-        s.connect(pist.flange, m.flange, f.flange)
-        s.connect(pull.y, f.f)
-        s.add_output("p", vol.p, unit="Pa")
-        return s
+    sys.path.insert(0, sys.argv[2])
+    from test_numerical_failure import piston_pulling_a_volume   # below vacuum within 0.05 ms
 
     out = sys.argv[1]
-    fmu = cavitating("cav").export_fmu(out + "/cav.fmu")
+    fmu = piston_pulling_a_volume(hy.Volume).export_fmu(out + "/cav.fmu")
     for k in range(3):                      # each call leaves fmpy's proxy on its own logger
         try:
             hydromech.simulate(fmu, stop_time=1e-3, output_interval=1e-4)
@@ -67,7 +55,8 @@ SCRIPT = textwrap.dedent(r'''
 
 
 def test_fmus_that_log_after_an_fmpy_call_with_its_own_logger_do_not_crash_the_host(tmp_path):
-    proc = subprocess.run([sys.executable, "-c", SCRIPT, str(tmp_path)], capture_output=True,
-                          text=True, timeout=300)
+    here = os.path.dirname(os.path.abspath(__file__))
+    proc = subprocess.run([sys.executable, "-c", SCRIPT, str(tmp_path), here],
+                          capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, (proc.returncode, proc.stdout[-2000:], proc.stderr[-3000:])
     assert "survived" in proc.stdout
