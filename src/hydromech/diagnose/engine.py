@@ -228,14 +228,15 @@ def _reproducible_band(sim, retuned, dt) -> float:
     if retuned is None:
         return 0.4 * fs
     n = int(min(sim.shape[0] // 4, 2 ** int(np.log2(max(fs, 64)))))
+    nseg = min(max(n, 32), sim.shape[0])
+    f = np.fft.rfftfreq(nseg, dt)
     cs = []
     for j in range(sim.shape[1]):
         if np.allclose(sim[:, j], retuned[:, j], rtol=0, atol=1e-12 * np.ptp(sim[:, j]) + 1e-300):
-            cs.append(np.ones(n // 2 + 1))
+            cs.append(np.ones(f.size))          # identical runs: reproducible at every frequency
             continue
-        f, c = coherence(sim[:, j], retuned[:, j], fs=fs, nperseg=max(n, 32))
+        f, c = coherence(sim[:, j], retuned[:, j], fs=fs, nperseg=nseg)
         cs.append(c)
-    f = np.fft.rfftfreq(max(n, 32), dt)
     med = np.median(np.array(cs), axis=0)
     low = np.flatnonzero((f > 1.0) & (med < MIN_COHERENCE))
     return float(f[low[0]]) if low.size else 0.4 * fs
