@@ -203,7 +203,6 @@ class _SlidingFriction(TwoFlange):
     v_rel = d(s_rel)/dt, and the transmitted force f = law(v_rel) acts on flange_b against its
     motion relative to flange_a.  Subclasses give ``law``."""
     F_v = Param(218.75, "N s/m", "viscous friction coefficient", min=0.0)
-    c_v = Param(25.0, "s/m", "Stribeck transition coefficient", min=0.0)
     v_th = Param(1e-4, "m/s", "velocity threshold of the linear region", min=0.0,
                  min_inclusive=False)
 
@@ -245,6 +244,7 @@ class StribeckFriction(_SlidingFriction):
     """
     F_s = Param(600.0, "N", "breakaway (static) friction force", min=0.0)
     F_c = Param(260.0, "N", "Coulomb friction force", min=0.0)
+    c_v = Param(25.0, "s/m", "Stribeck transition coefficient", min=0.0)
 
     def law(self, v):
         """Friction force [N] at sliding speed v."""
@@ -272,6 +272,7 @@ class AsymmetricStribeckFriction(_SlidingFriction):
     F_s_neg = Param(600.0, "N", "breakaway friction, negative sliding", min=0.0)
     F_c_pos = Param(260.0, "N", "Coulomb friction, positive sliding", min=0.0)
     F_c_neg = Param(260.0, "N", "Coulomb friction, negative sliding", min=0.0)
+    c_v = Param(25.0, "s/m", "Stribeck transition coefficient", min=0.0)
 
     def law(self, v):
         """Friction force [N] at sliding speed v."""
@@ -287,7 +288,7 @@ class AsymmetricStribeckFriction(_SlidingFriction):
                          (v / self.v_th * neg(self.v_th), True))
 
 
-class CoulombFriction(TwoFlange):
+class CoulombFriction(_SlidingFriction):
     """Coulomb plus viscous friction between flange_a (housing) and flange_b (sliding part),
     with its own Coulomb level in each direction and a linear region around v = 0:
 
@@ -306,21 +307,14 @@ class CoulombFriction(TwoFlange):
     F_c_pos = Param(100.0, "N", "Coulomb friction, positive sliding", min=0.0)
     F_c_neg = Param(100.0, "N", "Coulomb friction, negative sliding", min=0.0)
     F_v = Param(0.0, "N s/m", "viscous friction coefficient", min=0.0)
-    v_th = Param(1e-4, "m/s", "velocity threshold of the linear region", min=0.0,
-                 min_inclusive=False)
 
-    def setup(self):
-        super().setup()
-        self.v_rel = self.variable("v_rel", "m/s", "sliding speed flange_b - flange_a",
-                                   nominal=1e-2)
-
-    def equations(self):
-        v, th = self.v_rel, self.v_th
+    def law(self, v):
+        """Friction force [N] at sliding speed v."""
+        th = self.v_th
         up, down = self.F_v * th + self.F_c_pos, self.F_v * th + self.F_c_neg
-        law = Piecewise((self.F_v * v + self.F_c_pos, v >= th),
-                        (self.F_v * v - self.F_c_neg, v <= -th),
-                        (v / th * up, v >= 0), (v / th * down, True))
-        return super().equations() + [Eq(self.v_rel, self.der(self.s_rel)), Eq(self.f, law)]
+        return Piecewise((self.F_v * v + self.F_c_pos, v >= th),
+                         (self.F_v * v - self.F_c_neg, v <= -th),
+                         (v / th * up, v >= 0), (v / th * down, True))
 
 
 class Play(TwoFlange):

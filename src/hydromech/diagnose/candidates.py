@@ -118,7 +118,10 @@ def _actuated_bodies(system):
 
 
 def _frictions_on(system, flange):
-    return [o for o in _owners(system, flange) if isinstance(o, tr._SlidingFriction)]
+    """The Stribeck-type frictions on ``flange`` (a CoulombFriction there is what the
+    diagnosis adds itself, not a friction model of the user's)."""
+    return [o for o in _owners(system, flange)
+            if isinstance(o, (tr.StribeckFriction, tr.AsymmetricStribeckFriction))]
 
 
 def _free_name(system, base):
