@@ -372,7 +372,7 @@ def diagnose(system: System, recording, inputs=(), outputs=(), candidates=None, 
                      {ch: rec[ch][::q] for ch in outputs}, units)
 
     # ---- greedy search over the candidate library ---------------------------------------------
-    current, current_fmu, current_values = base_system, base_fmu, {}
+    current, current_fmu = base_system, base_fmu
     accepted: list[Effect] = []
     rejected: list[Effect] = []
     sse_cur = fitting.sse(problem, problem.filt(raw_nominal), valid)
@@ -394,14 +394,14 @@ def diagnose(system: System, recording, inputs=(), outputs=(), candidates=None, 
                                 sys_c) if c.build else current_fmu
                 problems[c.key] = (sys_c, _problem_like(problem, fmu))
             # screening: a few simulations each
-            jobs = [(problems[c.key][1], c.spec(), current_values) for c in cands]
+            jobs = [(problems[c.key][1], c.spec()) for c in cands]
             screened = {}
             for i, (key, s, x) in enumerate(ex.map(fitting.worker_screen, jobs)):
                 screened[key] = (s, x)
                 progress(i + 1, len(jobs), f"screening {key}")
             order = sorted(cands, key=lambda c: (screened[c.key][0], c.complexity))
             to_fit = order[:N_FIT]
-            jobs = [(problems[c.key][1], c.spec(), current_values, screened[c.key][1])
+            jobs = [(problems[c.key][1], c.spec(), screened[c.key][1])
                     for c in to_fit]
             results = {}
             for i, r in enumerate(ex.map(fitting.worker_fit, jobs)):
@@ -465,13 +465,12 @@ def diagnose(system: System, recording, inputs=(), outputs=(), candidates=None, 
             # polish the accepted fit: a half-converged fit leaves a residual that the next
             # round would mistake for another missing effect
             x_best = np.array([p.to_unit(r.values[p.name]) for p in c.params])
-            polished = fitting.fit(pc, c.spec(), current_values, x_best, max_nfev=80)
+            polished = fitting.fit(pc, c.spec(), x_best, max_nfev=80)
             if polished.ok and polished.sse_valid < sse_r:
                 log.append(f"  polished {c.key}: held-out SSE {sse_r:.4g} -> "
                            f"{polished.sse_valid:.4g}")
                 r, effect, sse_r = polished, _effect(c, polished), polished.sse_valid
             current = _bake(problems[c.key][0], r.values)
-            current_values = {}
             current_fmu = cache.fmu(f"accepted_{k}", current)
             sse_cur = sse_r
             effect.alternatives = alts

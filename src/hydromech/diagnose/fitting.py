@@ -109,7 +109,7 @@ def _values(cand: Candidate, x) -> dict:
     return {**cand.fixed, **v}
 
 
-def screen(problem: Problem, cand: Candidate, base: dict) -> tuple[float, np.ndarray]:
+def screen(problem: Problem, cand: Candidate) -> tuple[float, np.ndarray]:
     """Training SSE at a few cheap starting points; returns (best SSE, best start in optimiser
     coordinates).  The points: the candidate's guess, one Gauss-Newton step from it (finds a
     smooth effect such as a gain or a parameter wherever it lies in its range), and two points
@@ -120,7 +120,7 @@ def screen(problem: Problem, cand: Candidate, base: dict) -> tuple[float, np.nda
     stop = problem.grid[problem.train][-1]
 
     def resid(x):
-        sim = simulate(problem, {**base, **_values(cand, x)}, stop)
+        sim = simulate(problem, _values(cand, x), stop)
         if sim is None:
             return None
         n = sim.shape[0]
@@ -159,7 +159,7 @@ def screen(problem: Problem, cand: Candidate, base: dict) -> tuple[float, np.nda
     return best
 
 
-def fit(problem: Problem, cand: Candidate, base: dict, x0=None, max_nfev: int = 30) -> FitResult:
+def fit(problem: Problem, cand: Candidate, x0=None, max_nfev: int = 30) -> FitResult:
     """Least-squares fit of ``cand``'s parameters on the training data."""
     if x0 is None:
         x0 = np.array([p.to_unit(p.initial) for p in cand.params])
@@ -171,7 +171,7 @@ def fit(problem: Problem, cand: Candidate, base: dict, x0=None, max_nfev: int = 
     penalty = np.full(n_train, 1e3)
 
     def residual(x):
-        sim = simulate(problem, {**base, **_values(cand, x)}, stop)
+        sim = simulate(problem, _values(cand, x), stop)
         if sim is None:
             return penalty
         n = sim.shape[0]
@@ -187,7 +187,7 @@ def fit(problem: Problem, cand: Candidate, base: dict, x0=None, max_nfev: int = 
         return FitResult(cand.key, {}, float("inf"), float("inf"), {}, ok=False,
                          message=str(exc))
     values = _values(cand, res.x)
-    full = simulate(problem, {**base, **values})
+    full = simulate(problem, values)
     s_train = float(2 * res.cost)
     s_valid = sse(problem, full, problem.valid)
     # parameter uncertainty from the Gauss-Newton covariance, inflated for correlated samples
@@ -231,14 +231,14 @@ def effective_ratio(resid: np.ndarray) -> float:
 
 
 def worker_screen(args):
-    problem, cand, base = args
-    s, x = screen(problem, cand, base)
+    problem, cand = args
+    s, x = screen(problem, cand)
     return cand.key, s, x
 
 
 def worker_fit(args):
-    problem, cand, base, x0 = args
-    return fit(problem, cand, base, x0)
+    problem, cand, x0 = args
+    return fit(problem, cand, x0)
 
 
 def pool(processes=None):
