@@ -56,7 +56,7 @@ def callbacks(instance_name: str):
     go to messages_of(instance_name)."""
     from fmpy.fmi2 import (calloc, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                            fmi2CallbackFunctions, free)
-    messages_of(instance_name)
+    _SINKS.setdefault(instance_name, [])
     cb = fmi2CallbackFunctions()
     cb.logger = _thunk()
     cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
