@@ -51,6 +51,11 @@ def messages_of(instance_name: str) -> list:
     return _SINKS.setdefault(instance_name, [])
 
 
+def forget(instance_name: str) -> None:
+    """Drop the sink of an instance that has been freed (its name will not log again)."""
+    _SINKS.pop(instance_name, None)
+
+
 def callbacks(instance_name: str):
     """fmi2CallbackFunctions for FMU2Model/FMU2Slave.instantiate(callbacks=...) whose messages
     go to messages_of(instance_name)."""

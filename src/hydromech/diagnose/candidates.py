@@ -38,6 +38,9 @@ class FitParam:
     upper: float
     initial: float
     log: bool = True
+    #: physical limits the search range may be widened to when a fit ends on a bound (None:
+    #: the range is already the physical limit)
+    limit: tuple[float, float] | None = None
 
     def to_unit(self, value):
         """Physical value -> the optimiser's coordinate."""
@@ -67,6 +70,9 @@ class Candidate:
     tie: dict = field(default_factory=dict)     # parameter -> the fitted one it equals
     adds: str = ""                      # name of the component it adds (one of each at most)
     rough: bool = False                 # residual has many local minima (impacts): screen densely
+    #: two fitted parameters whose agreement within their uncertainty makes this candidate
+    #: the simpler effect in disguise (e.g. the friction levels of the two directions)
+    equal_when_simpler: tuple = ()
 
     @property
     def key(self) -> str:
@@ -85,6 +91,17 @@ class FitSpec:
     fixed: dict
     tie: dict
     rough: bool = False
+
+
+@dataclass
+class Context:
+    """What a candidate maker may know of the problem besides the model."""
+    outputs: list[str]          # recorded output channels (model outputs of the same name)
+    inputs: list[str]           # recorded input channels (model inputs of the same name)
+    scale: dict                 # channel -> recorded spread (std) [SI]
+    units: dict                 # channel -> unit of the model output ('m', 'N', 'Pa', ...)
+    duration: float             # record length [s]
+    dt: float                   # fit-grid sample interval [s]
 
 
 # ---- finding things in a system ---------------------------------------------------------------
@@ -138,9 +155,9 @@ def _value(system, full):
 
 
 # ---- the library ------------------------------------------------------------------------------
-def candidates_for(system: System, outputs, channel_scale: dict) -> list[Candidate]:
-    """Every candidate effect that applies to ``system``.  outputs: the recorded channels;
-    channel_scale: {channel: typical magnitude} for offsets."""
+def candidates_for(system: System, ctx: Context) -> list[Candidate]:
+    """Every candidate effect that applies to ``system`` for the problem ``ctx``."""
+    outputs, channel_scale = ctx.outputs, ctx.scale
     out: list[Candidate] = []
     for maker in (_play, _friction, _dead_time_and_gain, _cylinder_effects, _valve_effects,
                   _supply_sag, _structural_mode, _parameters):
@@ -251,7 +268,8 @@ def _friction(system):
                 lambda v, n=n: {"coulomb_pos": v[f"{n}.F_c_pos"],
                                 "coulomb_neg": v[f"{n}.F_c_neg"]},
                 ("velocity reversal",), ("m", "N", "Pa"),
-                fixed={f"{n}.F_s_pos": max(Fs, Fc), f"{n}.F_s_neg": max(Fs, Fc)}))
+                fixed={f"{n}.F_s_pos": max(Fs, Fc), f"{n}.F_s_neg": max(Fs, Fc)},
+                equal_when_simpler=(f"{n}.F_c_pos", f"{n}.F_c_neg")))
             continue
         if fr:
             continue
@@ -281,7 +299,9 @@ def _friction(system):
                                  params, build, translate, ("velocity reversal",),
                                  ("m", "N", "Pa"), complexity=2 if asym else 1,
                                  tie={"friction_added.F_c_neg": "friction_added.F_c_pos"}
-                                 if not asym else {}, adds="friction_added"))
+                                 if not asym else {}, adds="friction_added",
+                                 equal_when_simpler=("friction_added.F_c_pos",
+                                                     "friction_added.F_c_neg") if asym else ()))
     return out
 
 

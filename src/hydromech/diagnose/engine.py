@@ -1,16 +1,24 @@
 """hydromech.diagnose: where a model and a recording differ, what physics is missing, added,
 refitted and shown to improve the fit.
 
-1. The recorded inputs are played back inside the model (a table, exact between samples) and
-   the nominal model is simulated; the mismatch is measured per channel (NRMSE) and located in
-   time, frequency and operating state.
-2. Every candidate effect that applies to the model (see candidates.py) is screened cheaply,
-   the most promising are fitted by least squares on the first part of the record, and all are
-   judged on the held-out rest with an information criterion.
-3. The best candidate is accepted only if it clearly pays on held-out data; then the search
-   repeats on the improved model (greedy), until nothing pays.  Among candidates that explain
-   the data about equally well the simpler one wins: a parameter of the model before new
-   physics.
+The driver :func:`diagnose` is a loop over named steps, each a function that returns new
+values (nothing shared is changed in place):
+
+1. ``_setup``: the recorded inputs are played back inside a copy of the model (tables, exact
+   between samples), the record is put on the fit grid and cut into interleaved blocks (fit /
+   judge, over the *whole* record), and each channel's sensor noise is estimated from the
+   recording alone (noise.py).
+2. ``_calibrate``: the band where the recording carries signal above its noise and the model
+   is reproducible (chaotic stick-slip is not), and each channel's irreducible error there.
+3. ``_judge``: the statistical test of the current model's residual against that error; a
+   model that passes is consistent with the recording and the search stops.
+4. one round: ``_screen`` every candidate the model's structure offers (candidates.py),
+   ``_fit`` the most promising by least squares on the fit blocks (bounds widened where a
+   fit ends on one), ``_choose`` on the judging blocks with an information criterion
+   (ambiguity, pinned parameters, nested effects), ``_accept`` the winner if it pays on the
+   whole record (polished, baked into the model, the band recalibrated).
+5. the verdict: ``consistent``, ``explained``, ``improved`` or ``unexplained``, with what
+   remains located.
 """
 from __future__ import annotations
 
@@ -26,21 +34,24 @@ from ..components import signal as sg
 from ..core.errors import ModelError
 from ..core.system import System
 from . import fitting
-from .candidates import EFFECTS, Candidate, candidates_for
+from .candidates import EFFECTS, Candidate, Context, candidates_for
 from .localise import Located, locate
+from .noise import ChannelTest, noise_std, residual_tests
 from .recording import Recording, RecordingError, load_recording
 
-#: a candidate must cut the held-out error power by this fraction to be accepted
+#: a candidate must remove this fraction of the judged error above the irreducible one
 MIN_GAIN = 0.25
 MAX_FIT_RATE = 1000.0       # Hz: the fit grid is the recording decimated to at most this rate
-MAX_FIT_SPAN = 8.0          # s of record used for fitting and held-out judgement
+N_BLOCKS = 6                # interleaved blocks over the whole record: even fit, odd judge
 MIN_COHERENCE = 0.7         # the fit band ends where the model stops being reproducible
-MODEL_TOLERANCE = 0.005     # relative: see the irreducible error in diagnose()
+MODEL_TOLERANCE = 0.005     # relative to a channel's spread: what no engineer calls a mismatch
+NOISE_TOLERANCE = 0.1       # relative uncertainty of the noise estimate, allowed in the test
 AMBIGUITY = 2.0             # criterion difference the data cannot tell apart (BIC: "not worth
                             # more than a bare mention")
 BAND_CHANGE = 1.25          # refit when an improved model's band changes by this factor
 SIGNAL_TO_NOISE = 10.0      # the fit band ends where the record's PSD nears its noise floor
 N_FIT = 4                   # candidates fitted after screening, per round
+VERDICTS = ("consistent", "explained", "improved", "unexplained")
 
 
 @dataclass
@@ -54,8 +65,14 @@ class Effect:
     fmu_parameters: dict
     nrmse_after: dict
     sse_valid: float = float("nan")
-    #: other effects that explain the held-out data about as well (brief dicts)
+    #: other effects that explain the judged data about as well (brief dicts)
     alternatives: list = field(default_factory=list)
+    #: fitted FMU parameters that ended on a bound of their (widened) range
+    at_bound: list = field(default_factory=list)
+    round: int = 0                      # search round (1-based) it was evaluated in
+    reason: str = ""                    # why it was rejected ('' when accepted)
+    #: whole-record NRMSE per channel before / after this effect, in the fit band
+    whole_record: dict = field(default_factory=dict)
 
     def brief(self) -> dict:
         return {"effect": self.effect, "component": self.component,
@@ -65,12 +82,16 @@ class Effect:
         return {"effect": self.effect, "component": self.component,
                 "description": self.description,
                 "parameters": _clean(self.parameters), "uncertainty": _clean(self.uncertainty),
-                "nrmse_after": _clean(self.nrmse_after), "alternatives": self.alternatives}
+                "nrmse_after": _clean(self.nrmse_after), "alternatives": self.alternatives,
+                "at_bound": list(self.at_bound), "round": self.round,
+                "reason": self.reason,
+                "whole_record": {c: [_num(a), _num(b)] for c, (a, b) in
+                                 self.whole_record.items()}}
 
 
 @dataclass
 class Diagnosis:
-    """The answer: mismatch before and after, where it was, what was missing."""
+    """The answer: mismatch before and after, where it was, what was missing, the verdict."""
     channels: list[str]
     nrmse_before: dict
     nrmse_after: dict
@@ -86,43 +107,81 @@ class Diagnosis:
     elapsed: float = 0.0
     improved_fmu: str | None = None
     log: list[str] = field(default_factory=list)
+    verdict: str = "unexplained"
+    #: the consistency test of the final model per channel (noise.ChannelTest)
+    tests: dict = field(default_factory=dict)
+    #: where the final model's significant residual sits (channels that fail the test)
+    remaining: list[Located] = field(default_factory=list)
+    band: tuple = (0.0, 0.0)              # the fit band [Hz]
+    nrmse_full_before: dict = field(default_factory=dict)
+    nrmse_full_after: dict = field(default_factory=dict)
+    #: residual RMS at the largest quarter of |signal| over the smallest quarter, per channel
+    amplitude_dependence: dict = field(default_factory=dict)
 
     @property
     def found(self) -> list[str]:
         return [m.effect for m in self.missing]
 
     def summary(self) -> str:
-        """A short ranked answer in words."""
-        lines = []
-        if not self.missing:
-            lines.append("Nothing is missing: the model explains the recording within its "
-                         "noise.")
+        """A short ranked answer in words, led by the verdict."""
+        worst = ", ".join(f"{c} {t.ratio:.3g}x" for c, t in self.tests.items()
+                          if not t.consistent)
+        lines = [{
+            "consistent": "Nothing is missing: the model explains the recording within its "
+                          "noise and model tolerance (chi-square test, every channel).",
+            "explained": "Explained: the effects below were missing; with them the model "
+                         "explains the recording within its noise.",
+            "improved": "Improved, not explained: the effects below were missing, and a "
+                        f"significant residual remains (RMS over irreducible error: {worst}).",
+            "unexplained": "Unexplained: no candidate effect pays, and a significant residual "
+                           f"remains (RMS over irreducible error: {worst}).",
+        }[self.verdict]]
         for i, m in enumerate(self.missing, 1):
-            params = ", ".join(f"{k} = {_fmt(v)}" + (f" +- {_fmt(self_unc)}" if (self_unc := m.uncertainty.get(k)) else "")
+            params = ", ".join(f"{k} = {_fmt(v)}" + (f" +- {_fmt(u)}" if (u := m.uncertainty.get(k)) else "")
                                for k, v in m.parameters.items())
-            lines.append(f"{i}. {m.effect}: {m.description} ({params})")
+            lines.append(f"{i}. {m.effect}: {m.description} ({params})"
+                         + (f" [at a bound: {', '.join(m.at_bound)}]" if m.at_bound else ""))
             if m.alternatives:
                 lines.append("   the data explain about as well: " + "; ".join(
                     f"{a['effect']} at {a['component']}" for a in m.alternatives))
-        for loc in self.located:
-            if loc.condition or loc.where:
-                where = f"{len(loc.where)} segment(s) from {loc.where[0][0]:g} s" if loc.where else ""
-                lines.append(f"   {loc.channel}: error " + ", ".join(
-                    x for x in (loc.condition and f"concentrated at {loc.condition}",
-                                where, loc.band and f"band {loc.band[0]:g}-{loc.band[1]:g} Hz")
-                    if x))
+            worse = [c for c, (a, b) in m.whole_record.items() if b > a * 1.02]
+            if worse:
+                lines.append(f"   whole-record NRMSE worse on {', '.join(worse)}")
+        for loc in (self.remaining if self.verdict in ("improved", "unexplained")
+                    else self.located):
+            bits = [x for x in (loc.condition and f"concentrated at {loc.condition}",
+                                loc.where and f"{len(loc.where)} segment(s) from "
+                                              f"{loc.where[0][0]:g} s",
+                                loc.band and f"band {loc.band[0]:g}-{loc.band[1]:g} Hz")
+                    if x]
+            a = self.amplitude_dependence.get(loc.channel)
+            if a is not None and self.verdict in ("improved", "unexplained") and (a > 2 or a < 0.5):
+                bits.append(f"{a:.2g}x larger at large amplitude")
+            if bits:
+                lines.append(f"   {loc.channel}: residual " + ", ".join(bits))
         lines.append("NRMSE before -> after: " + ", ".join(
             f"{c} {self.nrmse_before[c]:.3g} -> {self.nrmse_after[c]:.3g}" for c in self.channels))
         return "\n".join(lines)
 
     def to_json(self) -> dict:
-        """The report.json content (stable keys: other tools read them)."""
+        """The report.json content (stable keys: other tools read them; README defines each)."""
         missing = [m.to_dict() for m in self.missing] or [
-            {"effect": "none", "component": "", "description": "nothing is missing",
+            {"effect": "none", "component": "",
+             "description": {"consistent": "nothing is missing",
+                             "unexplained": "no candidate explains the residual"}.get(
+                                 self.verdict, ""),
              "parameters": {}, "uncertainty": {}, "nrmse_after": _clean(self.nrmse_after)}]
-        return {"nrmse_before": _clean(self.nrmse_before),
+        return {"verdict": self.verdict,
+                "nrmse_before": _clean(self.nrmse_before),
                 "nrmse_after": _clean(self.nrmse_after),
+                "nrmse_full_before": _clean(self.nrmse_full_before),
+                "nrmse_full_after": _clean(self.nrmse_full_after),
+                "band": [round(float(b), 4) for b in self.band],
                 "located": [l.to_dict() for l in self.located],
+                "residual": {c: {**{k: _num(v) for k, v in t.to_dict().items()},
+                                 "amplitude_dependence": _num(self.amplitude_dependence.get(c))}
+                             for c, t in self.tests.items()},
+                "remaining": [l.to_dict() for l in self.remaining],
                 "missing": missing,
                 "rejected": [m.to_dict() for m in self.rejected],
                 "noise": _clean(self.noise), "elapsed_s": round(self.elapsed, 2),
@@ -134,18 +193,20 @@ class Diagnosis:
         return plot_diagnosis(self, path)
 
 
+def _num(v):
+    if isinstance(v, (bool, np.bool_)):
+        return bool(v)
+    if isinstance(v, (float, int, np.floating, np.integer)):
+        return float(v) if np.isfinite(v) else None
+    return v
+
+
 def _fmt(v):
     return f"{v:.4g}" if isinstance(v, (float, int, np.floating)) else str(v)
 
 
 def _clean(d):
-    out = {}
-    for k, v in d.items():
-        if isinstance(v, (float, np.floating)):
-            out[k] = float(v) if np.isfinite(v) else None
-        else:
-            out[k] = v
-    return out
+    return {k: _num(v) for k, v in d.items()}
 
 
 class _Progress:
@@ -165,6 +226,7 @@ class _Progress:
         sys.stderr.flush()
 
 
+# ---- step 1: the problem ----------------------------------------------------------------------
 def _prepare(system: System, rec: Recording, inputs, outputs):
     """Copy of the model with the recorded inputs played back inside it."""
     for ch in list(inputs) + list(outputs):
@@ -190,20 +252,53 @@ def _prepare(system: System, rec: Recording, inputs, outputs):
     return s
 
 
-def _noise(rec: Recording, ch: str) -> float:
-    """Standard deviation of the sensor noise: what a local quadratic fit leaves over 9 samples,
-    scaled for the fit's own smoothing."""
-    from scipy.signal import savgol_filter
-    x = rec[ch]
-    if x.size < 11:
-        return 0.0
-    r = x - savgol_filter(x, 9, 2)
-    # the median absolute deviation, not the standard deviation: impacts and valve clicks are
-    # sparse spikes that a quadratic cannot follow, and they are signal, not sensor noise
-    mad = 1.4826 * np.median(np.abs(r - np.median(r)))
-    return float(mad / np.sqrt(1 - 0.42))   # savgol(9,2) leaves ~58 % of white noise power
+def _blocks(n: int, n_blocks: int = N_BLOCKS):
+    """(fit, judge) masks of n samples: the record cut into ``n_blocks`` contiguous blocks,
+    even ones fitted, odd ones judged, so both span the whole record (an output-error model
+    never sees the data it is judged on, whichever block comes first)."""
+    k = max(2, min(n_blocks, n // 32))
+    idx = np.minimum((np.arange(n) * k) // n, k - 1)
+    return idx % 2 == 0, idx % 2 == 1
 
 
+@dataclass(frozen=True)
+class _Setup:
+    """The recording on the fit grid, before any model is run."""
+    rec: Recording
+    inputs: list
+    outputs: list
+    grid: np.ndarray
+    data: np.ndarray            # raw recording on the grid (n, n_channels)
+    noise: np.ndarray           # sensor noise std per channel [SI]
+    scale: np.ndarray           # spread per channel [SI]
+    train: np.ndarray
+    valid: np.ndarray
+    units: dict
+
+    @property
+    def dt(self) -> float:
+        return float(self.grid[1] - self.grid[0])
+
+    def context(self) -> Context:
+        return Context(list(self.outputs), list(self.inputs),
+                       dict(zip(self.outputs, map(float, self.scale))), dict(self.units),
+                       float(self.grid[-1] - self.grid[0]), self.dt)
+
+
+def _setup(system, rec, inputs, outputs) -> _Setup:
+    q = max(1, int(np.ceil(rec.fs / MAX_FIT_RATE)))
+    grid = rec.time[::q]
+    data = np.column_stack([rec[ch][::q] for ch in outputs])
+    noise = np.array([noise_std(rec[ch], rec.dt) for ch in outputs])
+    scale = np.array([max(np.std(data[:, j]), 0.01 * np.max(np.abs(data[:, j])), 1e-300)
+                      for j in range(len(outputs))])
+    train, valid = _blocks(grid.size)
+    units = {ch: system.outputs[ch][0].unit for ch in outputs}
+    return _Setup(rec, list(inputs), list(outputs), grid, data, noise, scale, train, valid,
+                  units)
+
+
+# ---- step 2: where to compare, and how much error no model can remove ---------------------
 def _signal_band(data, sigma, dt) -> float:
     """Highest frequency [Hz] up to which the recording carries signal well above its sensor
     noise (median over channels): above it a comparison only compares noise."""
@@ -238,7 +333,8 @@ def _reproducible_band(sim, retuned, dt) -> float:
         f, c = coherence(sim[:, j], retuned[:, j], fs=fs, nperseg=nseg)
         cs.append(c)
     med = np.median(np.array(cs), axis=0)
-    low = np.flatnonzero((f > 1.0) & (med < MIN_COHERENCE))
+    f_low = min(1.0, 4.0 / (sim.shape[0] * dt))
+    low = np.flatnonzero((f > f_low) & (med < MIN_COHERENCE))
     return float(f[low[0]]) if low.size else 0.4 * fs
 
 
@@ -247,14 +343,110 @@ def _lowpass(f_c, dt):
     return butter(4, f_c, fs=1.0 / dt, output="sos")
 
 
-class _Cache:
-    """Compiled FMUs of model variants, one per structure."""
+@dataclass(frozen=True)
+class _Comparison:
+    """How one model is compared with the recording: the problem (band filter, filtered data,
+    weights) and the model's own irreducible error."""
+    problem: fitting.Problem
+    f_c: float                  # upper end of the fit band [Hz]
+    chaos_full: np.ndarray      # per channel: full-band change with the solver tolerance [SI]
+    raw: np.ndarray             # the model's raw simulation of the whole record
 
-    def __init__(self, workdir):
+
+def _run_raw(problem, values=None, rtol=None):
+    try:
+        return fitting._runner(problem).run(values or {}, problem.grid[-1], rtol)
+    except Exception:           # noqa: BLE001 - a model that fails is judged as failing
+        return None
+
+
+def _calibrate(setup: _Setup, problem: fitting.Problem, raw=None, values=None) -> _Comparison:
+    """Compare where the recording carries signal and the model is reproducible: above that
+    band the record is noise, or the model chaotic (stick-slip chatter) so that no parameter
+    matches it sample by sample; not where model and recording are coherent, since missing
+    physics (play's impacts) is exactly what makes them incoherent.  values: the FMU
+    parameters of the model to calibrate for."""
+    dt, out = setup.dt, setup.outputs
+    if raw is None:
+        raw = _run_raw(problem, values)
+    if raw is None:
+        raise ModelError(f"{os.path.basename(problem.fmu)}: the model fails to simulate the "
+                         "recording")
+    retuned = _run_raw(problem, values, rtol=(problem.rtol or 1e-6) * 0.1)
+    f_c = float(np.clip(min(_signal_band(setup.data, setup.noise, dt),
+                            _reproducible_band(raw, retuned, dt)),
+                        min(3.0, 0.1 / dt), 0.4 / dt))
+    p = replace(problem, sos=_lowpass(f_c, dt))
+    data = p.filt(setup.data)
+    p = replace(p, data=data)
+    sim = p.filt(raw)
+    # the irreducible error: sensor noise in the band, what a change of the solver's
+    # tolerance alone changes (stick-slip chatter drifts in phase: no model follows it sample
+    # by sample, so such channels must weigh less) and the stated model tolerance
+    chaos = (np.std(p.filt(retuned) - sim, axis=0) if retuned is not None
+             else np.zeros(len(out)))
+    chaos_full = (np.std(retuned - raw, axis=0) if retuned is not None
+                  else np.zeros(len(out)))
+    band_noise = setup.noise * (1 + NOISE_TOLERANCE) * np.sqrt(min(1.0, 2 * f_c * dt))
+    sigma = np.sqrt(chaos**2 + band_noise**2 + (MODEL_TOLERANCE * setup.scale) ** 2)
+    sigma = np.maximum(sigma, 1e-12 * setup.scale)
+    ratio = float(np.mean([fitting.effective_ratio(sim[:, j] - data[:, j])
+                           for j in range(len(out))]))
+    p = replace(p, sigma=sigma, n_eff_ratio=ratio)
+    return _Comparison(p, f_c, chaos_full, raw)
+
+
+# ---- step 3: is the model consistent with the recording? --------------------------------------
+def _judge(setup: _Setup, comp: _Comparison, raw=None) -> dict:
+    """The consistency test of a model's whole-record residual, per channel: in the fit band
+    (against noise in the band, chaos and tolerance, with the band's number of independent
+    samples) and over the full band (against the sensor noise, the full-band chaos and the
+    tolerance).  Returns {channel: ChannelTest}, the worse of the two tests per channel."""
+    raw = comp.raw if raw is None else raw
+    p, dt, n = comp.problem, setup.dt, setup.grid.size
+    band = residual_tests(setup.outputs, p.filt(raw) - p.data, p.sigma,
+                          n * min(1.0, 2 * comp.f_c * dt))
+    sigma_full = np.sqrt((setup.noise * (1 + NOISE_TOLERANCE)) ** 2 + comp.chaos_full**2
+                         + (MODEL_TOLERANCE * setup.scale) ** 2)
+    full = residual_tests(setup.outputs, raw - setup.data,
+                          np.maximum(sigma_full, 1e-12 * setup.scale), n)
+    def worse(a: ChannelTest, b: ChannelTest) -> ChannelTest:
+        if a.consistent != b.consistent:
+            return b if a.consistent else a
+        return a if a.ratio >= b.ratio else b
+    return {ch: worse(b, f) for ch, b, f in zip(setup.outputs, band, full)}
+
+
+def _consistent(tests: dict) -> bool:
+    return all(t.consistent for t in tests.values())
+
+
+# ---- step 4: one round of the search ------------------------------------------------------
+@dataclass(frozen=True)
+class _Model:
+    """The model the search stands at: the prepared System, its FMU and its comparison."""
+    system: System
+    fmu: str
+    comp: _Comparison
+
+    @property
+    def problem(self) -> fitting.Problem:
+        return self.comp.problem
+
+    def sse(self, mask) -> float:
+        return fitting.sse(self.problem, self.problem.filt(self.comp.raw), mask)
+
+
+class _Session:
+    """What one diagnosis owns and closes at its end: the compiled FMUs of its model variants
+    (one per structure, in its work folder), the worker pool and this process's runners."""
+
+    def __init__(self, workdir, processes):
         self.dir = workdir
-        self.paths = {}
+        self.paths: dict = {}
+        self.pool = fitting.pool(processes)
 
-    def fmu(self, key, system: System):
+    def fmu(self, key, system: System) -> str:
         if key not in self.paths:
             safe = "".join(ch if ch.isalnum() else "_" for ch in key)[:80] or "base"
             path = os.path.join(self.dir, f"{len(self.paths):02d}_{safe}.fmu")
@@ -262,12 +454,217 @@ class _Cache:
             self.paths[key] = path
         return self.paths[key]
 
+    def close(self):
+        self.pool.close()
+        fitting.RUNNERS.close()
 
+
+def _variants(session, model: _Model, cands, round_, log):
+    """{key: (System, Problem)} of every candidate whose model builds and compiles."""
+    out = {}
+    for c in cands:
+        try:
+            sys_c = c.build(model.system) if c.build else model.system
+            fmu = session.fmu(f"{round_}:{c.key}", sys_c) if c.build else model.fmu
+        except Exception as exc:       # noqa: BLE001 - a candidate that cannot be built is out
+            log.append(f"  {c.key}: not built ({type(exc).__name__}: {exc})")
+            continue
+        out[c.key] = (sys_c, replace(model.problem, fmu=fmu))
+    return out
+
+
+def _screen(session, cands, variants, progress) -> dict:
+    """{key: (training SSE, start point)} from a few simulations per candidate."""
+    jobs = [(variants[c.key][1], c.spec()) for c in cands]
+    res = session.pool.map(fitting.worker_screen, jobs, fitting.crashed_screen,
+                           lambda i, n: progress(i, n, "screening"))
+    return {key: (s, x) for key, s, x in res}
+
+
+def _fit(session, cands, variants, screened, progress) -> dict:
+    """{key: FitResult} of the least-squares fits of ``cands`` from their screened starts."""
+    jobs = [(variants[c.key][1], c.spec(), screened[c.key][1]) for c in cands]
+    res = session.pool.map(fitting.worker_fit, jobs, fitting.crashed_fit,
+                           lambda i, n: progress(i, n, "fitting"))
+    return {r.key: r for r in res}
+
+
+def _insignificant(r: fitting.FitResult, c: Candidate) -> bool:
+    """A change of model parameters (complexity 0) that stays within two standard deviations
+    of their values in the model."""
+    if c.complexity != 0:
+        return False
+    return all(abs(r.values[p.name] - p.initial) <= 2 * r.std.get(p.name, 0.0) for p in c.params)
+
+
+def _nested(r: fitting.FitResult, c: Candidate) -> bool:
+    """Whether the fit is the simpler effect in disguise: the parameter pair the candidate
+    declares (``equal_when_simpler``, e.g. the two sliding directions' friction levels)
+    agrees within two combined standard deviations."""
+    pair = c.equal_when_simpler
+    if not pair:
+        return False
+    a, b = pair
+    sd = np.hypot(r.std.get(a, 0.0), r.std.get(b, 0.0))
+    return abs(r.values[a] - r.values[b]) <= 2 * sd
+
+
+def _pinned(r: fitting.FitResult, c: Candidate) -> int:
+    """How many of the candidate's fitted parameters ended on a bound of their range."""
+    return len(r.at_bound)
+
+
+@dataclass(frozen=True)
+class _Choice:
+    """The outcome of one round's judgement."""
+    winner: tuple | None            # (FitResult, Candidate) or None
+    close: list                     # [(FitResult, Candidate)] the data cannot tell apart
+    ranked: list                    # every valid fit, best judged SSE first
+    reason: str = ""                # why nothing was chosen
+
+
+def _choose(results, cands, n_valid, ratio, log) -> _Choice:
+    """Rank the fits on the judged blocks.  Candidates within AMBIGUITY of the best known-
+    variance BIC are ones the data cannot tell apart (the judged residuals are in units of
+    the irreducible error, so -2 log L is the effective chi-square): among them a fit whose
+    principal parameter ended on a bound of its physical range is no finding, then a fit
+    with fewer parameters on a bound, then the simpler physics, then the better criterion."""
+    ranked = []
+    for c in cands:
+        r = results.get(c.key)
+        if r is None or not r.ok:
+            continue
+        if _insignificant(r, c):
+            log.append(f"  {c.key}: refit within its own uncertainty, no finding")
+            continue
+        if _nested(r, c):
+            log.append(f"  {c.key}: its two levels agree within their uncertainty: the "
+                       "simpler effect")
+            continue
+        ranked.append((r, c))
+    ranked.sort(key=lambda rc: rc[0].sse_valid)
+    if not ranked:
+        return _Choice(None, [], [], "no candidate could be fitted")
+    n = max(n_valid * ratio, 30.0)
+
+    def bic(rc):
+        r, c = rc
+        return r.sse_valid * ratio + (len(c.params) + c.complexity) * np.log(n)
+
+    best = min(bic(rc) for rc in ranked)
+    close = [rc for rc in ranked if bic(rc) <= best + AMBIGUITY]
+    eligible = [rc for rc in close if rc[1].params[0].name not in rc[0].at_bound]
+    if not eligible:
+        return _Choice(None, close, ranked, "the best fits end on a bound of their range "
+                       f"({', '.join(c.key for _, c in close)})")
+    winner = min(eligible, key=lambda rc: (_pinned(*rc), rc[1].complexity, bic(rc)))
+    return _Choice(winner, close, ranked)
+
+
+def _accept(session, setup, model: _Model, c: Candidate, r: fitting.FitResult, variant,
+            k: int, log):
+    """The model with the winner baked in, recalibrated (an added friction may chatter and
+    move the band) and polished there; returns (new _Model, FitResult) or (None, r) when
+    the effect makes the whole record worse."""
+    sys_c, problem_c = variant
+    comp_c = _calibrate(setup, problem_c, values=r.values)
+    if not 1 / BAND_CHANGE < comp_c.f_c / model.comp.f_c < BAND_CHANGE:
+        log.append(f"  fit band 0-{model.comp.f_c:.1f} Hz -> 0-{comp_c.f_c:.1f} Hz with {c.key}")
+    pc = comp_c.problem
+    sse_r = fitting.sse(pc, pc.filt(comp_c.raw), setup.valid)
+    # polish: a half-converged fit leaves a residual the next round would mistake for
+    # another missing effect
+    x_best = np.array([p.to_unit(np.clip(r.values[p.name], *r.ranges.get(p.name, (p.lower, p.upper))))
+                       for p in c.params])
+    spec = c.spec()
+    spec = replace(spec, params=[replace(p, lower=r.ranges.get(p.name, (p.lower, p.upper))[0],
+                                         upper=r.ranges.get(p.name, (p.lower, p.upper))[1])
+                                 for p in spec.params])
+    polished = session.pool.map(fitting.worker_polish, [(pc, spec, x_best)],
+                                fitting.crashed_fit)[0]
+    if polished.ok and polished.sse_valid < sse_r:
+        log.append(f"  polished {c.key}: judged SSE {sse_r:.4g} -> {polished.sse_valid:.4g}")
+        polished.ranges, polished.at_bound = r.ranges, [
+            p.name for p in spec.params if fitting.on_bound(p, polished.values[p.name])]
+        r = polished
+    baked = _bake(sys_c, r.values)
+    fmu = session.fmu(f"accepted_{k}", baked)
+    new = _Model(baked, fmu, _calibrate(setup, replace(pc, fmu=fmu)))
+    return new, r
+
+
+def _whole_record(new: _Model, old: _Model) -> tuple[float, float, dict]:
+    """(old SSE, new SSE, {channel: (old NRMSE, new NRMSE)}) over the whole record, both
+    seen in the new model's band."""
+    p = new.problem
+    every = np.ones(p.grid.size, bool)
+    a, b = p.filt(old.comp.raw), p.filt(new.comp.raw)
+    na, nb = fitting.nrmse_by_channel(p, a, every), fitting.nrmse_by_channel(p, b, every)
+    return (fitting.sse(p, a, every), fitting.sse(p, b, every),
+            {ch: (na[ch], nb[ch]) for ch in p.outputs})
+
+
+def _round(session, setup, ctx, model: _Model, allowed, tried, k, progress, log):
+    """One round: (new model or None, accepted Effect or None, rejected Effects)."""
+    cands = [c for c in candidates_for(model.system, ctx)
+             if (allowed is None or c.effect in allowed) and c.key not in tried]
+    if not cands:
+        log.append(f"round {k}: no candidate left")
+        return None, None, []
+    variants = _variants(session, model, cands, k - 1, log)
+    cands = [c for c in cands if c.key in variants]
+    screened = _screen(session, cands, variants, progress)
+    order = sorted(cands, key=lambda c: (screened[c.key][0], c.complexity))
+    to_fit = [c for c in order if np.isfinite(screened[c.key][0])][:N_FIT]
+    results = _fit(session, to_fit, variants, screened, progress)
+    n_valid = int(setup.valid.sum()) * len(setup.outputs)
+    ratio = model.problem.n_eff_ratio
+    choice = _choose(results, to_fit, n_valid, ratio, log)
+    sse_cur = model.sse(setup.valid)
+    rejected = [_effect(cc, rr, k, "") for rr, cc in choice.ranked]
+    if choice.ranked:
+        log.append("  judged SSE: " + ", ".join(f"{c.key} {r.sse_valid:.4g}"
+                                                 for r, c in choice.ranked)
+                   + f" (screened {len(cands)})")
+    if choice.winner is None:
+        for e in rejected:
+            e.reason = choice.reason
+        log.append(f"round {k}: nothing chosen: {choice.reason}")
+        return None, None, rejected
+    r, c = choice.winner
+    gain = 1 - r.sse_valid / sse_cur
+    crit_old = fitting.criterion(sse_cur, n_valid, 0, ratio)
+    crit_new = fitting.criterion(r.sse_valid, n_valid, len(c.params) + c.complexity, ratio)
+    log.append(f"round {k}: best {c.key} judged SSE {sse_cur:.4g} -> {r.sse_valid:.4g} "
+               f"(gain {gain:.1%}), criterion {crit_old:.1f} -> {crit_new:.1f}")
+    alts = [_effect(cc, rr).brief() for rr, cc in choice.close if cc is not c]
+    rejected = [e for e in rejected if e.component != c.component or e.effect != c.effect]
+    for e in rejected:
+        e.reason = "explains the judged blocks less well than the chosen effect"
+    effect = _effect(c, r, k)
+    effect.alternatives = alts
+    if gain < MIN_GAIN or crit_new >= crit_old:
+        effect.reason = (f"cuts the judged error by {gain:.0%} only (needs {MIN_GAIN:.0%})"
+                         if gain < MIN_GAIN else "does not pay for its parameters")
+        return None, None, [effect] + rejected
+    new, r = _accept(session, setup, model, c, r, variants[c.key], k, log)
+    old_sse, new_sse, per_channel = _whole_record(new, model)
+    effect = _effect(c, r, k)
+    effect.alternatives, effect.whole_record = alts, per_channel
+    if not new_sse < old_sse:
+        effect.reason = (f"worse on the whole record (SSE {old_sse:.4g} -> {new_sse:.4g}) "
+                         "although better on the judged blocks")
+        log.append(f"  {c.key}: {effect.reason}")
+        return None, None, [effect] + rejected
+    return new, effect, rejected
+
+
+# ---- the driver -------------------------------------------------------------------------------
 def diagnose(system: System, recording, inputs=(), outputs=(), candidates=None, *,
              band=None, max_effects: int = 3, workdir=None, processes=None, progress=None,
              rtol: float | None = None) -> Diagnosis:
     """Locate where ``system`` and ``recording`` differ, name the missing physics, add it,
-    refit and report the improvement.
+    refit and report the improvement with a verdict.
 
     recording: a Recording or a file (.csv/.mat/.npz); inputs: recorded channels that drive
     model inputs of the same name (e.g. ['reference']); outputs: recorded channels compared
@@ -275,7 +672,8 @@ def diagnose(system: System, recording, inputs=(), outputs=(), candidates=None, 
     candidates: effect names to consider (default: all that apply, see EFFECTS); band:
     (f0, f1) Hz the analysis must resolve (checked against the record's length and rate);
     max_effects: most effects added; workdir: where the FMUs go (default: a temp dir);
-    processes: worker processes (default: all cores); progress: True/False/None (terminal)."""
+    processes: worker processes (default: all cores); progress: True/False/None (terminal);
+    rtol: the FMU solver's relative tolerance (default: the FMU's own)."""
     t_start = _time.perf_counter()
     rec = recording if isinstance(recording, Recording) else load_recording(recording)
     outputs, inputs = list(outputs), list(inputs)
@@ -295,238 +693,105 @@ def diagnose(system: System, recording, inputs=(), outputs=(), candidates=None, 
             raise RecordingError(f"{rec.source}: sampled at {rec.fs:g} Hz, too slow for "
                                  f"{f1:g} Hz (needs {2.5 * f1:g} Hz)")
     progress = _Progress(progress)
-    workdir = workdir or tempfile.mkdtemp(prefix="hydromech_diagnose_")
+    workdir = os.fspath(workdir or tempfile.mkdtemp(prefix="hydromech_diagnose_"))
     os.makedirs(workdir, exist_ok=True)
-    cache = _Cache(workdir)
-    log = []
-
-    base_system = _prepare(system, rec, inputs, outputs)
-    q = max(1, int(np.ceil(rec.fs / MAX_FIT_RATE)))
-    grid = rec.time[::q]
-    data = np.column_stack([rec[ch][::q] for ch in outputs])
-    noise = {ch: _noise(rec, ch) for ch in outputs}
-    scale = np.array([max(np.std(data[:, j]), 0.01 * np.max(np.abs(data[:, j])), 1e-300)
-                      for j in range(len(outputs))])
-    span = grid <= grid[0] + MAX_FIT_SPAN
-    split = grid[0] + 0.6 * min(MAX_FIT_SPAN, grid[-1] - grid[0])
-    train, valid = span & (grid <= split), span & (grid > split)
-    n_valid = int(valid.sum()) * len(outputs)
-
-    base_fmu = cache.fmu("base", base_system)
-    problem = fitting.Problem(base_fmu, outputs, grid, data, scale, train, valid, rtol=rtol)
+    log: list[str] = []
+    setup = _setup(system, rec, inputs, outputs)
+    ctx = setup.context()
+    session = _Session(workdir, processes)
     try:
-        raw_nominal = fitting._runner(problem).run({})
-    except Exception as exc:
-        raise ModelError(f"model '{system.name}' fails to simulate the recording as it is: "
-                         f"{exc}") from None
-    everywhere = np.ones(grid.size, bool)
-    nrmse_full = fitting.nrmse_by_channel(problem, raw_nominal, everywhere)
-    dt = grid[1] - grid[0]
-    data_raw = data
-    sensor = np.array([noise[ch] for ch in outputs])
-
-    t_end = grid[span][-1]
-
-    def _run_raw(fmu, values=None, rtol=None):
-        try:
-            return fitting._runner(_problem_like(problem, fmu)).run(values or {}, t_end, rtol)
-        except Exception:
-            return None
-
-    def calibrate(fmu, raw_sim=None, values=None):
-        """Compare where the recording carries signal and the model (``fmu``) is
-        reproducible: above that band the record is noise, or the model chaotic (stick-slip
-        chatter) so that no parameter can match it sample by sample; not where model and
-        recording are coherent, since missing physics (play's impacts) is exactly what makes
-        them incoherent.  Sets the problem's filter, filtered data, the irreducible error per
-        channel and the effective sample ratio; returns the band [Hz].  values: the FMU
-        parameters to simulate ``fmu`` with."""
-        if raw_sim is None:
-            raw_sim = _run_raw(fmu, values)
-        raw_retuned = _run_raw(fmu, values, rtol=(rtol or 1e-6) * 0.1)
-        f_c = float(np.clip(min(_signal_band(data_raw, sensor, dt),
-                                _reproducible_band(raw_sim, raw_retuned, dt)), 3.0, 0.4 / dt))
-        problem.sos = _lowpass(f_c, dt)
-        problem.data = problem.filt(data_raw)
-        sim = problem.filt(raw_sim)
-        # the irreducible error: sensor noise in the band, and what a change of the solver's
-        # tolerance alone changes (stick-slip chatter drifts in phase: no model can follow it
-        # sample by sample, so such channels must weigh less)
-        retuned = problem.filt(raw_retuned)
-        chaos = np.std(retuned - sim, axis=0) if retuned is not None else np.zeros(len(outputs))
-        band_noise = np.array([noise[ch] * np.sqrt(min(1.0, 2 * f_c * dt)) for ch in outputs])
-        # MODEL_TOLERANCE of each channel's spread is what no engineer would call a mismatch
-        # (a sample-and-hold in the acquisition, a solver's tolerance): differences below it
-        # do not make an effect "missing"
-        problem.sigma = np.sqrt(chaos**2 + band_noise**2 + (MODEL_TOLERANCE * scale) ** 2)
-        n = sim.shape[0]
-        problem.n_eff_ratio = float(np.mean([
-            fitting.effective_ratio((sim[:, j] - problem.data[:n, j])[span[:n]])
-            for j in range(len(outputs))]))
-        return f_c
-
-    f_c = calibrate(base_fmu, raw_nominal[span])
-    nominal = problem.filt(raw_nominal)
-    units = {ch: system.outputs[ch][0].unit for ch in outputs}
-    located = locate(grid, {ch: raw_nominal[:, j] for j, ch in enumerate(outputs)},
-                     {ch: rec[ch][::q] for ch in outputs}, units)
-
-    # ---- greedy search over the candidate library ---------------------------------------------
-    current, current_fmu = base_system, base_fmu
-    accepted: list[Effect] = []
-    rejected: list[Effect] = []
-    sse_cur = fitting.sse(problem, problem.filt(raw_nominal), valid)
-    tried = set()
-    with fitting.pool(processes) as ex:
-        for round_ in range(max_effects):
-            # residuals are in units of the irreducible error: at the truth each sample ~ 1
-            if sse_cur <= 1.5 * n_valid:
-                log.append(f"round {round_ + 1}: held-out error at the noise floor; stop")
+        prepared = _prepare(system, rec, inputs, outputs)
+        fmu = session.fmu("base", prepared)
+        problem = fitting.Problem(fmu, outputs, setup.grid, setup.data, setup.scale,
+                                  setup.train, setup.valid, rtol=rtol)
+        raw = _run_raw(problem)
+        if raw is None:
+            try:
+                fitting._runner(problem).run({})
+            except Exception as exc:        # noqa: BLE001 - reported with the model named
+                raise ModelError(f"model '{system.name}' fails to simulate the recording as "
+                                 f"it is: {exc}") from None
+        base = _Model(prepared, fmu, _calibrate(setup, problem, raw))
+        model, accepted, rejected, tried = base, [], [], set()
+        for k in range(1, max_effects + 1):
+            tests = _judge(setup, model.comp)
+            if _consistent(tests):
+                log.append(f"round {k}: the model is consistent with the recording; stop")
                 break
-            cands = [c for c in candidates_for(current, outputs, dict(zip(outputs, scale)))
-                     if (candidates is None or c.effect in candidates) and c.key not in tried]
-            if not cands:
+            new, effect, lost = _round(session, setup, ctx, model, candidates, tried, k,
+                                       progress, log)
+            rejected += lost
+            if new is None:
                 break
-            problems = {}
-            for c in cands:
-                sys_c = c.build(current) if c.build else current
-                fmu = cache.fmu(f"{round_}:{c.key}",
-                                sys_c) if c.build else current_fmu
-                problems[c.key] = (sys_c, _problem_like(problem, fmu))
-            # screening: a few simulations each
-            jobs = [(problems[c.key][1], c.spec()) for c in cands]
-            screened = {}
-            for i, (key, s, x) in enumerate(ex.map(fitting.worker_screen, jobs)):
-                screened[key] = (s, x)
-                progress(i + 1, len(jobs), f"screening {key}")
-            order = sorted(cands, key=lambda c: (screened[c.key][0], c.complexity))
-            to_fit = order[:N_FIT]
-            jobs = [(problems[c.key][1], c.spec(), screened[c.key][1])
-                    for c in to_fit]
-            results = {}
-            for i, r in enumerate(ex.map(fitting.worker_fit, jobs)):
-                results[r.key] = r
-                progress(i + 1, len(jobs), f"fitting {r.key}")
-            # a model parameter refitted to within its own uncertainty of the value it had is
-            # no finding (it only soaks up what the fit of an added effect left over)
-            ranked = sorted(((results[c.key], c) for c in to_fit
-                             if results[c.key].ok and not _insignificant(results[c.key], c)),
-                            key=lambda rc: rc[0].sse_valid)
-            if not ranked:
-                break
-            log.append("  held-out SSE: " + ", ".join(f"{c.key} {r.sse_valid:.4g}"
-                                                      for r, c in ranked)
-                       + f" (screened {len(cands)} in {_time.perf_counter() - t_start:.0f} s)")
-            # information criterion on held-out data; new physics counts as extra parameters
-            # (complexity), so a parameter of the model wins when it explains the data as well
-            def crit(rc):
-                r, c = rc
-                return fitting.criterion(r.sse_valid, n_valid, len(c.params) + c.complexity,
-                                         problem.n_eff_ratio)
-            # candidates the data cannot tell apart: the held-out residuals are in units of
-            # the irreducible error, so with known variance -2 log L is the effective chi^2
-            # (SSE times the effective sample ratio) and candidates within AMBIGUITY of the
-            # best BIC are alike.  Among them prefer a fit that stays inside its physical
-            # bounds (a parameter pinned at a bound says the effect is not this one), then
-            # the simpler physics
-            def bic_known(rc):
-                r, c = rc
-                n = max(n_valid * problem.n_eff_ratio, 30.0)
-                return (r.sse_valid * problem.n_eff_ratio
-                        + (len(c.params) + c.complexity) * np.log(n))
-            best_known = min(bic_known(rc) for rc in ranked)
-            close = [rc for rc in ranked if bic_known(rc) <= best_known + AMBIGUITY]
-            r, c = min(close, key=lambda rc: (_pinned(*rc), rc[1].complexity, crit(rc)))
-            crit_new = crit((r, c))
-            crit_old = fitting.criterion(sse_cur, n_valid, 0, problem.n_eff_ratio)
-            gain = 1 - r.sse_valid / sse_cur
-            log.append(f"round {round_ + 1}: best {c.key} held-out SSE {sse_cur:.4g} -> "
-                       f"{r.sse_valid:.4g} (gain {gain:.1%}), criterion {crit_old:.1f} -> "
-                       f"{crit_new:.1f}")
-            effect = _effect(c, r)
-            alts = [_effect(cc, rr).brief() for rr, cc in close if cc is not c]
-            effect.alternatives = alts
-            for rr, cc in ranked:
-                if cc is not c:
-                    rejected.append(_effect(cc, rr))
-            if gain < MIN_GAIN or crit_new >= crit_old:
-                rejected.insert(0, effect)
-                break
-            tried.add(c.key)
-            k = round_ + 1
-            # the model now explains more, so the band where it is reproducible may have
-            # changed (an added friction chatters): compare there from now on
-            f_old = f_c
-            f_c = calibrate(problems[c.key][1].fmu, values=r.values)
-            pc = _problem_like(problem, problems[c.key][1].fmu)
-            if not 1 / BAND_CHANGE < f_c / f_old < BAND_CHANGE:
-                log.append(f"  fit band 0-{f_old:.1f} Hz -> 0-{f_c:.1f} Hz with {c.key}")
-            sse_r = fitting.sse(pc, fitting.simulate(pc, r.values), valid)
-            # polish the accepted fit: a half-converged fit leaves a residual that the next
-            # round would mistake for another missing effect
-            x_best = np.array([p.to_unit(r.values[p.name]) for p in c.params])
-            polished = fitting.fit(pc, c.spec(), x_best, max_nfev=80)
-            if polished.ok and polished.sse_valid < sse_r:
-                log.append(f"  polished {c.key}: held-out SSE {sse_r:.4g} -> "
-                           f"{polished.sse_valid:.4g}")
-                r, effect, sse_r = polished, _effect(c, polished), polished.sse_valid
-            current = _bake(problems[c.key][0], r.values)
-            current_fmu = cache.fmu(f"accepted_{k}", current)
-            sse_cur = sse_r
-            effect.alternatives = alts
-            same = [a for a in accepted if a.effect == effect.effect and c.complexity == 0]
+            tried.add(f"{effect.effect}:{effect.component}")
+            same = [a for a in accepted if a.effect == effect.effect
+                    and a.component == effect.component]
             if same:            # a refit of an effect added before: one effect, better values
                 same[0].parameters, same[0].uncertainty = effect.parameters, effect.uncertainty
                 same[0].fmu_parameters = {**same[0].fmu_parameters, **effect.fmu_parameters}
+                same[0].whole_record = effect.whole_record
             else:
                 accepted.append(effect)
+            model = new
+        return _conclude(session, setup, system, base, model, accepted, rejected, log,
+                         t_start)
+    finally:
+        session.close()
 
-    # ---- final comparison on the whole record ---------------------------------------------------
-    final_problem = _problem_like(problem, current_fmu)
-    nominal = problem.filt(raw_nominal)             # in the final band
-    nrmse_before = fitting.nrmse_by_channel(problem, nominal, everywhere)
-    improved = fitting.simulate(final_problem, {}, stop=grid[-1]) if accepted else nominal
-    nrmse_after = fitting.nrmse_by_channel(final_problem, improved, np.ones(grid.size, bool))
+
+def _conclude(session, setup, system, base: _Model, model: _Model, accepted, rejected, log,
+              t_start) -> Diagnosis:
+    """Step 5: the whole-record comparison, the verdict and what remains."""
+    p = model.problem
+    grid, outputs = setup.grid, setup.outputs
+    every = np.ones(grid.size, bool)
+    nominal, improved = p.filt(base.comp.raw), p.filt(model.comp.raw)
+    nrmse_before = fitting.nrmse_by_channel(p, nominal, every)
+    nrmse_after = fitting.nrmse_by_channel(p, improved, every)
+    raw_p = replace(p, data=setup.data, sos=None)
+    tests = _judge(setup, model.comp)
+    consistent = _consistent(tests)
+    verdict = (("explained" if consistent else "improved") if accepted
+               else ("consistent" if consistent else "unexplained"))
+    for e in accepted:
+        e.nrmse_after = e.nrmse_after or nrmse_after
     if accepted:
         accepted[-1].nrmse_after = nrmse_after
-    for e in accepted[:-1]:
-        e.nrmse_after = e.nrmse_after or nrmse_after
-    improved_system = system.copy()
+    rec_grid = {ch: setup.data[:, j] for j, ch in enumerate(outputs)}
+    located = locate(grid, {ch: base.comp.raw[:, j] for j, ch in enumerate(outputs)},
+                     rec_grid, setup.units)
+    remaining = [l for l in locate(grid, {ch: model.comp.raw[:, j]
+                                          for j, ch in enumerate(outputs)},
+                                   rec_grid, setup.units)
+                 if not tests[l.channel].consistent]
+    amp = {}
+    for j, ch in enumerate(outputs):
+        y = np.abs(setup.data[:, j] - np.median(setup.data[:, j]))
+        r = model.comp.raw[:, j] - setup.data[:, j]
+        lo, hi = np.quantile(y, [0.25, 0.75])
+        small, large = r[y <= lo], r[y >= hi]
+        if small.size > 8 and large.size > 8 and np.any(small):
+            amp[ch] = float(np.sqrt(np.mean(large**2) / np.mean(small**2)))
+    improved_system, improved_fmu = system.copy(), None
     if accepted:
-        improved_system = _transfer(improved_system, current, inputs)
-    log.insert(0, f"fit band 0-{f_c:.1f} Hz (signal above noise, model reproducible); "
-               "full-band NRMSE "
-               "before: " + ", ".join(f"{c} {v:.3g}" for c, v in nrmse_full.items()))
-    return Diagnosis(outputs, nrmse_before, nrmse_after, located, accepted,
-                     rejected[:10], improved_system, grid, problem.data, nominal, improved,
-                     {ch: noise[ch] / scale[j] for j, ch in enumerate(outputs)},
-                     _time.perf_counter() - t_start, current_fmu if accepted else None, log)
+        improved_system = _transfer(improved_system, model.system, setup.inputs)
+        improved_fmu = improved_system.export_fmu(
+            os.path.join(session.dir, f"{improved_system.name}_improved.fmu"), overwrite=True)
+        improved_fmu = os.fspath(improved_fmu)
+    log.insert(0, f"fit band 0-{model.comp.f_c:.1f} Hz (signal above noise, model "
+               f"reproducible); verdict {verdict}")
+    return Diagnosis(
+        outputs, nrmse_before, nrmse_after, located, accepted, rejected[:12], improved_system,
+        grid, p.data, nominal, improved,
+        {ch: float(setup.noise[j] / setup.scale[j]) for j, ch in enumerate(outputs)},
+        _time.perf_counter() - t_start, improved_fmu, log, verdict, tests, remaining,
+        (0.0, float(model.comp.f_c)),
+        fitting.nrmse_by_channel(raw_p, base.comp.raw, every),
+        fitting.nrmse_by_channel(raw_p, model.comp.raw, every), amp)
 
 
-def _problem_like(problem: fitting.Problem, fmu) -> fitting.Problem:
-    """The same fit problem (data, band, weights) for another compiled model."""
-    return replace(problem, fmu=fmu)
 
-
-def _insignificant(r: fitting.FitResult, c: Candidate) -> bool:
-    """A change of model parameters (complexity 0) that stays within two standard deviations
-    of their values in the model."""
-    if c.complexity != 0:
-        return False
-    return all(abs(r.values[p.name] - p.initial) <= 2 * r.std.get(p.name, 0.0) for p in c.params)
-
-
-def _pinned(r: fitting.FitResult, c: Candidate) -> int:
-    """How many of the candidate's fitted parameters sit on a bound of their range."""
-    n = 0
-    for p in c.params:
-        x, lo, hi = p.to_unit(r.values[p.name]), p.to_unit(p.lower), p.to_unit(p.upper)
-        if min(x - lo, hi - x) <= 1e-3 * (hi - lo):
-            n += 1
-    return n
-
-
-def _effect(c: Candidate, r: fitting.FitResult) -> Effect:
+def _effect(c: Candidate, r: fitting.FitResult, round_: int = 0, reason: str = "") -> Effect:
     params = c.translate(r.values)
     unc = {}
     for k, v in params.items():
@@ -546,7 +811,7 @@ def _effect(c: Candidate, r: fitting.FitResult) -> Effect:
                 var += (dv - v) ** 2
         unc[k] = float(np.sqrt(var))
     return Effect(c.effect, c.component, c.description, params, unc, r.values, r.nrmse_valid,
-                  r.sse_valid)
+                  r.sse_valid, at_bound=list(r.at_bound), round=round_, reason=reason)
 
 
 def _bake(system: System, values: dict) -> System:

@@ -9,7 +9,7 @@ is the *effective* one (neighbouring samples of a smooth residual are not indepe
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from scipy.optimize import least_squares
@@ -17,7 +17,6 @@ from scipy.optimize import least_squares
 from ..core.errors import SimulationError
 from .candidates import Candidate
 
-_RUNNERS: dict = {}
 
 
 @dataclass
@@ -59,22 +58,62 @@ class FitResult:
     nfev: int = 0
     message: str = ""
     ok: bool = True
+    #: the search range each parameter ended with (widened where a fit hit a bound) [SI]
+    ranges: dict = field(default_factory=dict)
+    #: fitted parameters that sit on a bound of their final range
+    at_bound: list = field(default_factory=list)
+
+
+class Runners:
+    """The open FMU runners of this process, one per compiled model, outputs and time grid.
+
+    A runner is found again by the FMU file's identity (path, size, modification time), the
+    outputs and the grid, never by the path alone: a diagnosis writes ``00_base.fmu`` into
+    its work folder every time, and a second diagnosis in the same process must not be
+    answered by the first one's model.  The diagnosis that opened them closes them."""
+
+    def __init__(self):
+        self._open: dict = {}
+
+    @staticmethod
+    def key(problem: "Problem"):
+        st = os.stat(problem.fmu)
+        g = problem.grid
+        return (os.path.realpath(problem.fmu), st.st_size, st.st_mtime_ns,
+                tuple(problem.outputs), g.size, float(g[0]), float(g[-1]), problem.rtol)
+
+    def get(self, problem: "Problem"):
+        from .runner import Runner
+        key = self.key(problem)
+        r = self._open.get(key)
+        if r is None:
+            r = self._open[key] = Runner(problem.fmu, problem.outputs, problem.grid,
+                                         problem.rtol)
+        return r
+
+    def close(self):
+        """Free every instance and forget them."""
+        for r in self._open.values():
+            try:
+                r.close()
+            except Exception:       # noqa: BLE001 - a failed instance is freed anyway
+                pass
+        self._open.clear()
+
+
+#: this process's runners (a worker process has its own)
+RUNNERS = Runners()
 
 
 def _runner(problem: Problem):
-    from .runner import Runner
-    key = (problem.fmu, tuple(problem.outputs))
-    r = _RUNNERS.get(key)
-    if r is None:
-        r = _RUNNERS[key] = Runner(problem.fmu, problem.outputs, problem.grid, problem.rtol)
-    return r
+    return RUNNERS.get(problem)
 
 
 def simulate(problem: Problem, values: dict, stop=None, rtol=None):
     """Simulated channels (n, n_channels) or None when the FMU fails.  stop [s]: end of the
-    run (default: the end of the held-out part; the rest of a long record is not needed)."""
-    if stop is None and problem.valid.any():
-        stop = problem.grid[problem.valid][-1]
+    run (default: the last sample the fit or its judgement uses)."""
+    if stop is None and (problem.valid.any() or problem.train.any()):
+        stop = problem.grid[problem.valid | problem.train][-1]
     try:
         return problem.filt(_runner(problem).run(values, stop, rtol))
     except SimulationError:
@@ -207,6 +246,69 @@ def fit(problem: Problem, cand: Candidate, x0=None, max_nfev: int = 30) -> FitRe
                      res.message, ok=bool(np.isfinite(s_valid)))
 
 
+#: how often a fit that ends on a bound is repeated with that bound moved out
+WIDENINGS = 2
+
+
+def on_bound(p, value, lower=None, upper=None) -> str:
+    """'lower' / 'upper' when ``value`` sits on that bound of p's range (within 0.1 % of the
+    range in the optimiser's coordinates), else ''."""
+    lo = p.to_unit(p.lower if lower is None else lower)
+    hi = p.to_unit(p.upper if upper is None else upper)
+    x = p.to_unit(value)
+    tol = 1e-3 * (hi - lo)
+    return "lower" if x - lo <= tol else "upper" if hi - x <= tol else ""
+
+
+def _widened(p, side: str):
+    """p with its range moved out past ``side`` as far as its physical limit allows: a decade
+    for a scale parameter, the range's width for a signed one; None when it cannot move."""
+    lim = p.limit
+    if lim is None:
+        return None
+    if side == "upper":
+        new = p.upper * 10.0 if p.log else p.upper + (p.upper - p.lower)
+        new = min(new, lim[1])
+        return replace(p, upper=new) if new > p.upper + 1e-12 * abs(p.upper) else None
+    new = p.lower / 10.0 if p.log else p.lower - (p.upper - p.lower)
+    new = max(new, lim[0])
+    if p.log and new <= 0:
+        return None
+    return replace(p, lower=new) if new < p.lower - 1e-12 * abs(p.lower) else None
+
+
+def fit_within_limits(problem: Problem, cand, x0=None, max_nfev: int = 30) -> FitResult:
+    """:func:`fit`, repeated with a bound moved out (up to WIDENINGS times, never past the
+    parameter's physical limit) wherever the fit ended on it: a range set from the problem's
+    scales is a first guess, not a finding.  The result names the parameters still on a bound
+    of their final range (``at_bound``)."""
+    r = fit(problem, cand, x0, max_nfev)
+    for _ in range(WIDENINGS):
+        if not r.ok:
+            break
+        params, moved = [], False
+        for p in cand.params:
+            side = on_bound(p, r.values[p.name])
+            q = _widened(p, side) if side else None
+            params.append(q or p)
+            moved = moved or q is not None
+        if not moved:
+            break
+        cand = replace(cand, params=params)
+        x = np.array([p.to_unit(np.clip(r.values[p.name], p.lower, p.upper)) for p in params])
+        wider = fit(problem, cand, x, max_nfev)
+        if not (wider.ok and wider.sse_train <= r.sse_train):
+            r.ranges = {p.name: (p.lower, p.upper) for p in params}
+            break
+        r = wider
+    if not r.ranges:
+        r.ranges = {p.name: (p.lower, p.upper) for p in cand.params}
+    if r.ok:
+        r.at_bound = [p.name for p in cand.params
+                      if on_bound(p, r.values[p.name], *r.ranges[p.name])]
+    return r
+
+
 def criterion(sse_valid: float, n_valid: int, k: int, n_eff_ratio: float) -> float:
     """BIC on the held-out data with the effective number of samples (at least 30: a
     held-out record carries more than a handful of independent facts, even when its
@@ -238,12 +340,108 @@ def worker_screen(args):
 
 def worker_fit(args):
     problem, cand, x0 = args
-    return fit(problem, cand, x0)
+    return fit_within_limits(problem, cand, x0)
 
 
-def pool(processes=None):
-    """A process pool for the fits (fork: the workers inherit the compiled FMUs' paths)."""
-    import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor
-    n = processes or os.cpu_count() or 1
-    return ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("fork"))
+def worker_polish(args):
+    problem, cand, x0 = args
+    return fit(problem, cand, x0, max_nfev=80)
+
+
+def crashed_screen(args):
+    """What a screening job whose worker died yields: no candidate."""
+    return args[1].key, float("inf"), None
+
+
+def crashed_fit(args):
+    """What a fit whose worker died yields: a failed fit."""
+    return FitResult(args[1].key, {}, float("inf"), float("inf"), {}, ok=False,
+                     message="the worker process died while fitting (a crash in the FMU)")
+
+
+class _main_hidden:
+    """While workers start, the user's main script is hidden from them: the jobs need only
+    hydromech, and a script without an ``if __name__ == "__main__"`` guard would otherwise be
+    run again in every spawned worker (and start a diagnosis of its own there)."""
+
+    def __enter__(self):
+        import sys
+        self.main = sys.modules.get("__main__")
+        self.saved = {k: getattr(self.main, k) for k in ("__file__", "__spec__")
+                      if self.main is not None and hasattr(self.main, k)}
+        if "__file__" in self.saved:
+            del self.main.__file__
+        if "__spec__" in self.saved:
+            self.main.__spec__ = None
+
+    def __exit__(self, *exc):
+        for k, v in self.saved.items():
+            setattr(self.main, k, v)
+
+
+class Pool:
+    """Worker processes for screening and fits, started by a fork server on Linux and spawned
+    elsewhere (never a raw fork of a process that holds FMU instances and threads).  A job
+    whose worker dies (a crash inside an FMU) costs that job only: the jobs the broken pool
+    lost are run again one per fresh worker, and the one that crashes again is reported by
+    ``on_crash``."""
+
+    def __init__(self, processes=None):
+        self.n = int(processes or os.cpu_count() or 1)
+        self._ex = None
+
+    def _context(self):
+        import multiprocessing as mp
+        import sys
+        if sys.platform.startswith("linux"):
+            ctx = mp.get_context("forkserver")
+            ctx.set_forkserver_preload([__name__])
+            return ctx
+        return mp.get_context("spawn")
+
+    def _executor(self, n):
+        from concurrent.futures import ProcessPoolExecutor
+        return ProcessPoolExecutor(max_workers=n, mp_context=self._context())
+
+    def map(self, fn, jobs, on_crash, progress=None):
+        """[fn(job) for job in jobs], computed in the workers, in order."""
+        from concurrent.futures.process import BrokenProcessPool
+        jobs = list(jobs)
+        with _main_hidden():
+            if self._ex is None:
+                self._ex = self._executor(self.n)
+            futures = [self._ex.submit(fn, j) for j in jobs]
+        out, lost = [None] * len(jobs), []
+        for i, f in enumerate(futures):
+            try:
+                out[i] = f.result()
+            except BrokenProcessPool:
+                lost.append(i)
+            if progress:
+                progress(i + 1, len(jobs))
+        if lost:
+            self._ex.shutdown(cancel_futures=True)
+            self._ex = None
+            for i in lost:                     # alone, so a crash names its job
+                with _main_hidden(), self._executor(1) as one:
+                    try:
+                        out[i] = one.submit(fn, jobs[i]).result()
+                    except BrokenProcessPool:
+                        out[i] = on_crash(jobs[i])
+        return out
+
+    def close(self):
+        if self._ex is not None:
+            self._ex.shutdown(cancel_futures=True)
+            self._ex = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+def pool(processes=None) -> Pool:
+    """The diagnosis' worker pool (see :class:`Pool`)."""
+    return Pool(processes)

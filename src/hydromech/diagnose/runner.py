@@ -6,12 +6,17 @@ parameters and steps it through the sample times, reading the requested variable
 """
 from __future__ import annotations
 
+import itertools
 import os
+import shutil
 
 import numpy as np
 
 from ..core.errors import SimulationError
-from ..fmi_log import callbacks, keep_logger_alive, messages_of
+from ..fmi_log import callbacks, forget, keep_logger_alive, messages_of
+
+
+_SERIAL = itertools.count()
 
 
 class Runner:
@@ -34,13 +39,16 @@ class Runner:
         self.times = np.asarray(times, dtype=float)
         self.rtol = rtol
         self._dir = extract(self.path)
+        # a name of its own, so messages reach this runner's sink and no other one's
+        self.name = f"diagnosis-{os.getpid()}-{next(_SERIAL)}"
         self._fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self._dir,
                               modelIdentifier=self.md.coSimulation.modelIdentifier,
-                              instanceName="diagnosis")
-        self._callbacks = callbacks("diagnosis")        # must outlive the instance
-        self._messages = messages_of("diagnosis")
+                              instanceName=self.name)
+        self._callbacks = callbacks(self.name)        # must outlive the instance
+        self._messages = messages_of(self.name)
         self._fmu.instantiate(callbacks=self._callbacks)
         self._fresh = True
+        self._closed = False
 
     def has(self, name: str) -> bool:
         return name in self.vr
@@ -79,11 +87,19 @@ class Runner:
         return out
 
     def close(self):
+        """Terminate and free the instance (once) and remove the extraction folder."""
+        if getattr(self, "_closed", True):
+            return
+        self._closed = True
         try:
             self._fmu.terminate()
         except Exception:       # terminate in a failed state is refused; free anyway
             pass
-        self._fmu.freeInstance()
+        try:
+            self._fmu.freeInstance()
+        finally:
+            forget(self.name)
+            shutil.rmtree(self._dir, ignore_errors=True)
 
     def __del__(self):
         try:
