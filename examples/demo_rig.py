@@ -124,7 +124,6 @@ def build_rig(params: str | dict = "updated", *, interface: str = "rigid", frict
                      n_el=int(p["n_el"]), n_modes=int(p["n_modes"]), zeta=p["zeta_b"])
     if interface == "rigid":
         beam = s.add(st.EulerBernoulliBeam("beam", m_tip=p["m_act"] + p["m_tip"], **beam_args))
-        beam.lumped_mass = p["m_act"]    # the rod's share of m_tip (a play model gives it back)
         s.connect(loadcell.flange_b, beam.tip)
         # the force the rod puts on the structure excludes the rod's own inertia
         phi = beam.Phi[beam.tip_dof]

@@ -48,7 +48,7 @@ class Orifice(TwoPort):
         dp_lam [Pa]    pressure below which the square root is regularised
     Ports: port_a, port_b
     """
-    area = Param(1e-6, "m2", "opening area", min=0.0)
+    area = Param(1e-6, "m2", "opening area", min=0.0, fit=(0.3, 3.0))
     Cd = Param(0.611, "", "discharge coefficient", min=0.0, min_inclusive=False)
     rho = Param(855.6, "kg/m3", "fluid density", min=0.0, min_inclusive=False)
     dp_lam = Param(1e3, "Pa", "regularisation pressure of the square root", min=0.0,
@@ -87,7 +87,8 @@ class LaminarResistance(TwoPort):
     """Linear (laminar) line resistance: dp = R q.
 
     Parameters: R [Pa s/m3] resistance (> 0).  Ports: port_a, port_b"""
-    R = Param(1e9, "Pa s/m3", "hydraulic resistance", min=0.0, min_inclusive=False)
+    R = Param(1e9, "Pa s/m3", "hydraulic resistance", min=0.0, min_inclusive=False,
+              fit=(0.1, 10.0))
 
     def equations(self):
         return super().equations() + [Eq(self.dp, self.R * self.q)]
@@ -95,7 +96,7 @@ class LaminarResistance(TwoPort):
 
 class PressureSource(Component):
     """Ideal constant pressure source (supply), p [Pa] gauge.  Ports: port"""
-    p = Param(210e5, "Pa", "supply pressure")
+    p = Param(210e5, "Pa", "supply pressure", fit=(0.5, 1.3))
 
     def setup(self):
         self.port = self.add_port(HydraulicPort, "port")
@@ -118,8 +119,9 @@ class Volume(Component):
     Variables: p [Pa] (start via p0)
     Ports: port
     """
-    V = Param(1e-4, "m3", "volume", min=0.0, min_inclusive=False)
-    E = Param(1.295e9, "Pa", "bulk modulus of the oil", min=0.0, min_inclusive=False)
+    V = Param(1e-4, "m3", "volume", min=0.0, min_inclusive=False, fit=(0.3, 3.0))
+    E = Param(1.295e9, "Pa", "bulk modulus of the oil", min=0.0, min_inclusive=False,
+              fit=(0.3, 2.0))
 
     def __init__(self, name, p0=0.0, **params):
         self._p0 = p0
@@ -189,8 +191,9 @@ class DoubleActingCylinder(Component):
     """
     A_p = Param(5.497e-4, "m2", "piston area (both sides)", min=0.0, min_inclusive=False)
     V_0 = Param(1.37e-4, "m3", "chamber volume at the centre incl. dead volume", min=0.0,
-                min_inclusive=False)
-    E = Param(1.295e9, "Pa", "bulk modulus of the oil", min=0.0, min_inclusive=False)
+                min_inclusive=False, fit=(0.3, 3.0))
+    E = Param(1.295e9, "Pa", "bulk modulus of the oil", min=0.0, min_inclusive=False,
+              fit=(0.3, 2.0))
     S = Param(0.125, "m", "half stroke (end stops at +-S)", min=0.0, min_inclusive=False)
     K_stop = Param(1e9, "N/m", "end-stop contact stiffness", min=0.0)
     D_stop = Param(1e5, "N s/m", "end-stop contact damping", min=0.0)
@@ -306,8 +309,10 @@ class ServoValve4Way(Component):
     rho = Param(855.6, "kg/m3", "oil density", min=0.0, min_inclusive=False)
     dp_lam = Param(1e3, "Pa", "regularisation pressure of the square root", min=0.0,
                    min_inclusive=False)
-    f_v = Param(75.0, "Hz", "spool natural frequency", min=0.0, min_inclusive=False)
-    D_v = Param(0.8891, "", "spool damping ratio", min=0.0, min_inclusive=False)
+    f_v = Param(75.0, "Hz", "spool natural frequency", min=0.0, min_inclusive=False,
+                fit=(0.3, 3.0))
+    D_v = Param(0.8891, "", "spool damping ratio", min=0.0, min_inclusive=False,
+                fit=(0.3, 3.0))
     K_v = Param(1.0, "1/V", "spool static gain")
 
     def __init__(self, name, x_v0=0.0, **params):

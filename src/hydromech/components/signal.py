@@ -185,7 +185,7 @@ class TablePlayback(Component):
 # ---- static blocks ------------------------------------------------------------------------
 class Gain(Component):
     """y = k u.  Parameters: k [-].  Ports: u, y"""
-    k = Param(1.0, "", "gain")
+    k = Param(1.0, "", "gain", fit=(0.2, 5.0))
 
     def setup(self):
         self.u = self.input("u")
@@ -316,7 +316,7 @@ class TransportDelay(Component):
     T is a parameter.  The states start at zero, as if the input had been zero before t = 0.
 
     Parameters: T [s] delay (> 0).  Ports: u, y.  Variables: x_1 .. x_n (scaled states)"""
-    T = Param(1e-3, "s", "delay", min=0.0, min_inclusive=False)
+    T = Param(1e-3, "s", "delay", min=0.0, min_inclusive=False, fit=(0.2, 5.0))
 
     def __init__(self, name, order=3, **params):
         if int(order) != order or not 1 <= order <= 10:
@@ -371,10 +371,11 @@ class PID(_Controller):
     Parameters: K_p [-], K_i [1/s], K_d [s] gains, T_f [s] derivative filter time constant (> 0)
     Variables: e [V] error, x_i [V s] integral of the error, x_f [V] filtered error
     Ports: u (the error; or u_s, u_m with ``error_input=False``), y"""
-    K_p = Param(1.0, "", "proportional gain")
-    K_i = Param(0.0, "1/s", "integral gain")
-    K_d = Param(0.0, "s", "derivative gain")
-    T_f = Param(1e-3, "s", "derivative filter time constant", min=0.0, min_inclusive=False)
+    K_p = Param(1.0, "", "proportional gain", fit=(0.2, 5.0))
+    K_i = Param(0.0, "1/s", "integral gain", fit=(0.2, 5.0))
+    K_d = Param(0.0, "s", "derivative gain", fit=(0.2, 5.0))
+    T_f = Param(1e-3, "s", "derivative filter time constant", min=0.0, min_inclusive=False,
+                fit=(0.2, 5.0))
 
     def setup(self):
         super().setup()
@@ -402,9 +403,9 @@ class ThesisController(_Controller):
         k_w [1/s] gain scale of the integral and damping paths, T_c [s] time constant
     Variables: e [V] error, x_1, x_2 controller states (start at zero)
     Ports: u (the error; or u_s, u_m with ``error_input=False``), y"""
-    K_p = Param(3.5, "", "proportional gain")
-    K_i = Param(2.1, "", "integral gain")
-    K_d = Param(0.0, "", "damping gain")
+    K_p = Param(3.5, "", "proportional gain", fit=(0.2, 5.0))
+    K_i = Param(2.1, "", "integral gain", fit=(0.2, 5.0))
+    K_d = Param(0.0, "", "damping gain", fit=(0.2, 5.0))
     k_w = Param(293.0, "1/s", "gain scale of the integral and damping paths", min=0.0)
     T_c = Param(2.3, "s", "time constant of the controller architecture", min=0.0,
                 min_inclusive=False)

@@ -128,8 +128,9 @@ class ModalStructure(Component):
         r = 1 .. n_modes
     Ports: one translational flange per attachment
     """
-    zeta = Param(0.01, "", "modal damping ratio of every mode", min=0.0)
-    f_scale = Param(1.0, "", "factor on every modal frequency", min=0.0, min_inclusive=False)
+    zeta = Param(0.01, "", "modal damping ratio of every mode", min=0.0, fit=(0.1, 10.0))
+    f_scale = Param(1.0, "", "factor on every modal frequency", min=0.0, min_inclusive=False,
+                    fit=(0.6, 1.6))
 
     def __init__(self, name, M, K, attachments, n_modes, per_mode_zeta=False, **params):
         self.omega, Phi = modal_truncation(M, K, n_modes, name)

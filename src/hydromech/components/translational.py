@@ -18,7 +18,7 @@ class Mass(Component):
     Variables: s [m] position, v [m/s] velocity (start values via ``s0``/``v0`` or set_start)
     Ports: flange (translational)
     """
-    m = Param(1.0, "kg", "mass", min=0.0, min_inclusive=False)
+    m = Param(1.0, "kg", "mass", min=0.0, min_inclusive=False, fit=(0.3, 3.0))
 
     def __init__(self, name, s0=0.0, v0=0.0, **params):
         self._s0, self._v0 = s0, v0
@@ -64,7 +64,7 @@ class Spring(TwoFlange):
         s_rel0 [m]    unstretched length
     Ports: flange_a, flange_b
     """
-    c = Param(1.0, "N/m", "spring stiffness", min=0.0)
+    c = Param(1.0, "N/m", "spring stiffness", min=0.0, fit=(0.3, 3.0))
     s_rel0 = Param(0.0, "m", "unstretched length")
 
     def equations(self):
@@ -78,7 +78,7 @@ class Damper(TwoFlange):
         d [N s/m]     damping coefficient (>= 0)
     Ports: flange_a, flange_b
     """
-    d = Param(0.0, "N s/m", "damping coefficient", min=0.0)
+    d = Param(0.0, "N s/m", "damping coefficient", min=0.0, fit=(0.1, 10.0))
 
     def equations(self):
         return super().equations() + [Eq(self.f, self.d * self.der(self.s_rel))]
@@ -90,8 +90,8 @@ class SpringDamper(TwoFlange):
     Parameters: c [N/m] stiffness, d [N s/m] damping, s_rel0 [m] unstretched length
     Ports: flange_a, flange_b
     """
-    c = Param(1.0, "N/m", "spring stiffness", min=0.0)
-    d = Param(0.0, "N s/m", "damping coefficient", min=0.0)
+    c = Param(1.0, "N/m", "spring stiffness", min=0.0, fit=(0.3, 3.0))
+    d = Param(0.0, "N s/m", "damping coefficient", min=0.0, fit=(0.1, 10.0))
     s_rel0 = Param(0.0, "m", "unstretched length")
 
     def equations(self):
@@ -342,8 +342,8 @@ class Play(TwoFlange):
     Ports: flange_a, flange_b
     """
     g = Param(0.17e-3, "m", "total play (free travel)", min=0.0)
-    K = Param(100e6, "N/m", "contact stiffness", min=0.0)
-    D = Param(10e4, "N s/m", "contact damping", min=0.0)
+    K = Param(100e6, "N/m", "contact stiffness", min=0.0, fit=(0.1, 10.0))
+    D = Param(10e4, "N s/m", "contact damping", min=0.0, fit=(0.1, 10.0))
 
     def __init__(self, name, damping_pulls=True, **params):
         self._pulls = bool(damping_pulls)
@@ -386,9 +386,9 @@ class Resonator(Component):
     Variables: x [m], v [m/s] position and velocity of the modal mass
     Ports: flange
     """
-    m = Param(1.0, "kg", "modal mass", min=0.0, min_inclusive=False)
-    f = Param(50.0, "Hz", "natural frequency", min=0.0, min_inclusive=False)
-    zeta = Param(0.02, "", "damping ratio", min=0.0)
+    m = Param(1.0, "kg", "modal mass", min=0.0, min_inclusive=False, fit=(0.3, 3.0))
+    f = Param(50.0, "Hz", "natural frequency", min=0.0, min_inclusive=False, fit=(0.5, 2.0))
+    zeta = Param(0.02, "", "damping ratio", min=0.0, fit=(0.1, 10.0))
 
     def setup(self):
         self.flange = self.add_port(Flange, "flange")
@@ -455,7 +455,7 @@ class PositionSource(Component):
     Ports: flange; s_ref (signal input, m)
     """
     f_crit = Param(50.0, "Hz", "cut-off frequency of the position filter", min=0.0,
-                   min_inclusive=False)
+                   min_inclusive=False, fit=(0.3, 3.0))
 
     def __init__(self, name, exact=False, **params):
         self._exact = bool(exact)

@@ -118,6 +118,12 @@ class Param:
 
     Example: ``m = Param(1.0, "kg", "mass of the body", min=0, min_inclusive=False)``.
     On an instance the attribute becomes the parameter's sympy symbol (``"mass1.m"``).
+
+    fit: ``(lo_factor, hi_factor)`` declares the parameter *uncertain*: a value people get
+    wrong, which the diagnosis (hydromech.diagnose.candidates) may refit within
+    [lo_factor, hi_factor] times the model's value, clipped to [min, max] (its hard limits).
+    None (default): the value is known (a geometry, a setting) or is the subject of a
+    dedicated effect of the diagnosis.
     """
     default: float
     unit: str = ""
@@ -127,6 +133,15 @@ class Param:
     min_inclusive: bool = True
     max_inclusive: bool = True
     name: str = field(default="", repr=False)
+    fit: tuple[float, float] | None = None
+
+    def __post_init__(self):
+        if self.fit is not None:
+            lo, hi = (float(f) for f in self.fit)
+            if not (0 < lo < 1 < hi and math.isfinite(hi)):
+                raise ModelError(f"Param fit factors {self.fit!r} must satisfy "
+                                 "0 < lo_factor < 1 < hi_factor")
+            self.fit = (lo, hi)
 
     def __set_name__(self, owner, name):
         self.name = name

@@ -1,53 +1,104 @@
 """Candidate physics: transformations that add a missing effect to a System as real components.
 
-Each :class:`Candidate` knows the effect it stands for (the report vocabulary), where in the
-model it acts, the FMU parameters to fit with physical bounds and a starting guess, how to turn
-fitted FMU parameters into the effect's parameters, and a signature: the operating conditions
-and channels where its mismatch should concentrate, which the localisation scores.
+Each :class:`Candidate` knows the effect it stands for (the report vocabulary, :data:`EFFECTS`),
+where in the model it acts, the FMU parameters to fit with a search range, a starting guess
+and physical limits, how to turn fitted FMU parameters into the effect's parameters, and a
+signature: the operating conditions and channel units where its mismatch should concentrate.
 
-Candidates are found by looking at what the model is made of (a cylinder, a servo valve, a
-load cell on a structure, friction on the rod, ...), so the library applies to any system
-built from hydromech components, not only to the demonstration rig.
+Candidates come from the model's STRUCTURE and the DATA, never from names:
+
+* the structure: the mechanical connection sets (nodes of the connection graph) with inertia
+  or a drive, both sides of every force sensor, the signal paths from each recorded input to
+  the plant, the recorded outputs, the parameters a component declares uncertain
+  (``Param(..., fit=(lo, hi))``), the hydraulic components present;
+* the data (:class:`Context`): the spread of each recorded channel and its unit, the record's
+  length and sample interval; every range is a multiple of a scale derived from them or from
+  the component's own values.
+
+The library is a registry: a maker ``maker(system, ctx) -> list[Candidate]`` decorated with
+``@effect("name", ...)`` is run by :func:`candidates_for`; its effect names join
+:data:`EFFECTS`.  A user adds an effect by writing one decorated function.
+
+Effects and where they are placed (see each maker's docstring):
+
+=====================  ========================================================================
+play                   a tr.Play in each connection between a ForceSensor flange and what it
+                       pushes (either side); an existing Play: its gap refitted
+friction               Coulomb + viscous friction to ground at every mechanical place (a
+                       connection set with a body, a drive, or a ForceSensor flange, not
+                       rigidly fixed); an existing Stribeck friction there: refitted
+friction_asymmetric    the same with its own level per sliding direction; an existing
+                       StribeckFriction: replaced by AsymmetricStribeckFriction
+dead_time              a sg.TransportDelay in each signal connection on a path from a recorded
+                       input to the plant (a physical component's signal input) or, in a
+                       model without one, into a dynamic signal block
+gain                   a sg.Gain in such a connection; at a ServoValve4Way its own K_v
+sensor_offset          a constant added to each recorded output
+entrained_air          a DoubleActingCylinder replaced by an EntrainedAirCylinder
+leakage                the cross-piston leakage C_leak of each cylinder
+valve_underlap         the null-position land area A_leak of each servo valve
+supply_sag             a line resistance and a volume between a PressureSource and a valve
+structural_mode        a tr.Resonator on each flange of a ModalStructure
+parameter              every parameter declared uncertain (``Param(fit=...)``), and the
+                       coefficients of every TransferFunction (see FittableTransferFunction)
+sensor_gain            each recorded output multiplied by a fitted factor (a calibration
+                       error; a separate effect from ``gain``, which acts on a command)
+=====================  ========================================================================
+
+Parameters that are zero in the model (a PID's K_i = 0, a zero numerator coefficient) cannot
+be scaled relative to their value and are skipped by the ``parameter`` maker: a zero there
+is a choice of structure, and the dedicated effects (leakage, underlap) carry their own
+scales.
 """
 from __future__ import annotations
 
+import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Callable
 
 import networkx as nx
 import numpy as np
+import sympy as sp
 
 from ..compiler.connections import connection_graph
 from ..components import hydraulic as hy
 from ..components import signal as sg
 from ..components import structure as st
 from ..components import translational as tr
+from ..core.connectors import RealInput, RealOutput
 from ..core.system import System
+from ..core.variables import ParamInfo
 
-EFFECTS = ("none", "play", "friction", "friction_asymmetric", "dead_time", "gain",
-           "sensor_offset", "entrained_air", "leakage", "valve_underlap", "supply_sag",
-           "structural_mode", "parameter")
+INF = math.inf
 
 
+# ---- what a fit needs -------------------------------------------------------------------------
 @dataclass
 class FitParam:
-    """One fitted FMU parameter: full name, bounds and start in SI units; ``log`` fits the
-    logarithm (positive scale parameters), otherwise the value itself."""
+    """One fitted FMU parameter: full name, search range [lower, upper] and start in SI
+    units; ``log`` fits the logarithm (positive scale parameters), otherwise the value
+    itself; ``limit`` = (lo, hi) the physical bounds the range may be widened to when a fit
+    ends at a bound (None: the range already is the physical limit; for a log parameter a
+    lower limit of 0 means any positive value)."""
     name: str
     lower: float
     upper: float
     initial: float
     log: bool = True
+    limit: tuple[float, float] | None = None
 
     def to_unit(self, value):
-        """Physical value -> the optimiser's coordinate."""
+        """Physical value [SI] -> the optimiser's coordinate."""
         return np.log(value) if self.log else value / self.scale
 
     def from_unit(self, x):
+        """The optimiser's coordinate -> physical value [SI]."""
         return float(np.exp(x)) if self.log else float(x * self.scale)
 
     @property
     def scale(self):
+        """Scale [SI] of a linearly fitted parameter: the larger magnitude of its range."""
         return max(abs(self.lower), abs(self.upper), 1e-300)
 
 
@@ -70,6 +121,7 @@ class Candidate:
 
     @property
     def key(self) -> str:
+        """Unique name of the candidate: ``effect:component``."""
         return f"{self.effect}:{self.component}"
 
     def spec(self) -> "FitSpec":
@@ -87,49 +139,254 @@ class FitSpec:
     rough: bool = False
 
 
+@dataclass
+class Context:
+    """What the data say, passed to every maker.
+
+    outputs: recorded output channels (model outputs of the same name); inputs: recorded
+    input channels (model inputs of the same name, or already played back inside the model
+    by a component ``<name>_recorded``); scale: channel -> recorded spread (std) [SI];
+    units: channel -> unit string of the model output ('m', 'N', 'Pa', 'V', '', ...);
+    duration: record length [s]; dt: fit-grid sample interval [s]."""
+    outputs: list[str]
+    inputs: list[str]
+    scale: dict[str, float]
+    units: dict[str, str]
+    duration: float
+    dt: float
+
+    @classmethod
+    def legacy(cls, system: System, outputs, channel_scale: dict) -> "Context":
+        """A Context from the former call ``candidates_for(system, outputs, channel_scale)``:
+        units from the model's outputs, record length and interval from the recorded tables
+        played back inside the model (10 s at 1 ms when there are none)."""
+        outputs = list(outputs)
+        units = {ch: system.outputs[ch][0].unit for ch in outputs if ch in system.outputs}
+        duration, dt, inputs = 10.0, 1e-3, []
+        for comp in system.components.values():
+            if isinstance(comp, sg.TablePlayback):
+                t = comp._data[0]
+                if t.size > 1:
+                    duration, dt = float(t[-1] - t[0]), float(np.median(np.diff(t)))
+                if comp.name.endswith("_recorded"):
+                    inputs.append(comp.name[:-len("_recorded")])
+        return cls(outputs, inputs, dict(channel_scale), units, duration, max(dt, 1e-300))
+
+
+# ---- the registry -----------------------------------------------------------------------------
+_MAKERS: list[tuple[tuple[str, ...], Callable]] = []
+_NAMES: list[str] = ["none"]
+
+
+def effect(*names: str):
+    """Decorator registering ``maker(system, ctx) -> list[Candidate]`` as the source of the
+    effects ``names`` (new names are appended to :data:`EFFECTS`).  A candidate a maker
+    returns must name one of its effects."""
+    if not names or not all(isinstance(n, str) and n.isidentifier() for n in names):
+        raise ValueError(f"effect(): give effect names (identifiers), got {names!r}")
+    if "none" in names:
+        raise ValueError("effect(): 'none' is the report's answer when nothing is missing")
+
+    def register(maker):
+        for n in names:
+            if n not in _NAMES:
+                _NAMES.append(n)
+        _MAKERS.append((tuple(names), maker))
+        return maker
+    return register
+
+
+class _EffectNames(Sequence):
+    """The report vocabulary: 'none', then every registered effect in order of
+    registration.  A live view of the registry (an effect registered later is in it)."""
+
+    def __getitem__(self, i):
+        return tuple(_NAMES)[i]
+
+    def __len__(self):
+        return len(_NAMES)
+
+    def __contains__(self, name):
+        return name in _NAMES
+
+    def __eq__(self, other):
+        return tuple(self) == tuple(other) if isinstance(other, Sequence) else NotImplemented
+
+    def __hash__(self):
+        return hash(tuple(_NAMES))
+
+    def __repr__(self):
+        return repr(tuple(_NAMES))
+
+
+#: the report vocabulary (see the module docstring)
+EFFECTS = _EffectNames()
+
+
+def candidates_for(system: System, ctx, channel_scale: dict | None = None) -> list[Candidate]:
+    """Every candidate effect that applies to ``system`` given the data ``ctx`` (a
+    :class:`Context`), from every registered maker; candidates whose ``adds`` component
+    already exists are dropped (an effect added before is refitted through its parameters).
+
+    The former call ``candidates_for(system, outputs, channel_scale)`` still works (see
+    :meth:`Context.legacy`)."""
+    if not isinstance(ctx, Context):
+        ctx = Context.legacy(system, ctx, channel_scale or {})
+    out: list[Candidate] = []
+    for names, maker in _MAKERS:
+        for c in maker(system, ctx):
+            if c.effect not in names:
+                raise ValueError(f"candidate maker {maker.__name__} registered for "
+                                 f"{', '.join(names)} returned a '{c.effect}' candidate")
+            out.append(c)
+    return [c for c in out if not (c.adds and c.adds in system.components)]
+
+
+# ---- scales from the data (and, where the data are silent, the model) -------------------------
+def _channels(ctx: Context, unit: str) -> list[float]:
+    return [float(ctx.scale[ch]) for ch in ctx.outputs
+            if ctx.units.get(ch) == unit and ctx.scale.get(ch, 0) > 0]
+
+
+def frequency_scale(ctx: Context) -> tuple[float, float, float]:
+    """(slowest, middle, fastest) frequency [Hz] the record resolves: 1/duration, their
+    geometric mean and 1/dt."""
+    f0, f1 = 1.0 / max(ctx.duration, 1e-300), 1.0 / max(ctx.dt, 1e-300)
+    return f0, math.sqrt(f0 * f1), f1
+
+
+def displacement_scale(system: System, ctx: Context) -> float:
+    """Typical displacement [m]: the largest spread of a recorded position channel; else a
+    velocity channel's over the middle frequency; else the force scale over the largest
+    spring stiffness; else 1 % of the shortest cylinder half stroke; else 1 mm."""
+    x = _channels(ctx, "m")
+    if x:
+        return max(x)
+    _, fm, _ = frequency_scale(ctx)
+    v = _channels(ctx, "m/s")
+    if v:
+        return max(v) / (2 * math.pi * fm)
+    F = _force_from_data(system, ctx)
+    springs = [c.params["c"].value for c in system.components.values()
+               if isinstance(c, (tr.Spring, tr.SpringDamper)) and c.params["c"].value > 0]
+    if F and springs:
+        return F / max(springs)
+    strokes = [c.params["S"].value for c in _of_type(system, hy.DoubleActingCylinder)]
+    return 0.01 * min(strokes) if strokes else 1e-3
+
+
+def velocity_scale(system: System, ctx: Context) -> tuple[float, float]:
+    """(slow, typical) sliding speed [m/s]: the displacement scale moved once over the record,
+    and at the record's middle frequency (or a recorded velocity channel's spread)."""
+    x = displacement_scale(system, ctx)
+    f0, fm, _ = frequency_scale(ctx)
+    v = _channels(ctx, "m/s")
+    typical = max(v) if v else 2 * math.pi * fm * x
+    return min(2 * math.pi * f0 * x, typical), typical
+
+
+def _recorded_symbol_scale(system: System, ctx: Context) -> dict:
+    """{sympy symbol: recorded spread}: the signal each recorded output channel is, and each
+    recorded input's source."""
+    out = {}
+    for ch in ctx.outputs:
+        if ch in system.outputs and isinstance(system.outputs[ch][1], sp.Symbol):
+            out[system.outputs[ch][1]] = float(ctx.scale.get(ch, 0.0))
+    for ch in ctx.inputs:
+        src = _input_source(system, ch)
+        if src is not None and ch in ctx.scale:
+            out[src.v] = float(ctx.scale[ch])
+    return out
+
+
+def _force_from_data(system: System, ctx: Context) -> float | None:
+    """Force scale [N] the data imply, or None: the largest spread of a force channel; else
+    a pressure channel's spread times the largest piston area; else the recorded signal that
+    commands a Force source through gains, times those gains."""
+    f = _channels(ctx, "N")
+    if f:
+        return max(f)
+    p = _channels(ctx, "Pa")
+    areas = [c.params["A_p"].value for c in _of_type(system, hy.DoubleActingCylinder)]
+    areas += [c.params["A"].value for c in _of_type(system, hy.Piston)]
+    if p and areas:
+        return max(p) * max(areas)
+    known = _recorded_symbol_scale(system, ctx)
+    drivers = _signal_drivers(system)
+    est = []
+    for force in _of_type(system, tr.Force):
+        factor, port, seen = 1.0, force.f, set()
+        while port is not None and port not in seen:
+            seen.add(port)
+            src = drivers.get(port)
+            if src is None:
+                break
+            if src.v in known and known[src.v] > 0:
+                est.append(abs(factor) * known[src.v])
+                break
+            if isinstance(src.owner, sg.Gain):
+                factor *= src.owner.params["k"].value
+                port = src.owner.u
+            else:
+                break
+    return max(est) if est else None
+
+
+def force_scale(system: System, ctx: Context) -> float:
+    """Typical force [N] in the mechanics (see _force_from_data); where the data are silent,
+    the largest mass times the displacement scale accelerated at the record's middle
+    frequency; 1 N when the model has no mass either."""
+    F = _force_from_data(system, ctx)
+    if F:
+        return F
+    _, fm, _ = frequency_scale(ctx)
+    masses = [c.params["m"].value for c in _of_type(system, tr.Mass)]
+    masses += [_apparent_mass(c, p) for c in _of_type(system, st.ModalStructure)
+               for p in c.flanges.values()]
+    if masses:
+        return max(masses) * displacement_scale(system, ctx) * (2 * math.pi * fm) ** 2
+    return 1.0
+
+
+def _levels(F: float, value: float | None = None) -> tuple[float, float, float]:
+    """(lower, upper, initial) of a force level [N] on the force scale F: 1e-4 F .. 10 F from
+    0.1 F, widened to hold a model's own value."""
+    lo, hi, x0 = 1e-4 * F, 10.0 * F, 0.1 * F
+    if value is not None and value > 0:
+        lo, hi, x0 = min(lo, 0.1 * value), max(hi, 10.0 * value), value
+    return lo, hi, x0
+
+
+def _relative(full: str, value: float, lo_f: float, hi_f: float, limit=(0.0, INF),
+              clip=(None, None)) -> FitParam:
+    """A FitParam of ``value`` within [lo_f, hi_f] times it, clipped to ``clip``, with the
+    physical ``limit`` (give one on the value's side of zero); a negative value is fitted
+    linearly, a positive one in log."""
+    lo, hi = sorted((lo_f * value, hi_f * value))
+    cmin, cmax = clip
+    if cmin is not None:
+        lo = max(lo, cmin)
+    if cmax is not None:
+        hi = min(hi, cmax)
+    return FitParam(full, lo, hi, value, value > 0, limit)
+
+
 # ---- finding things in a system ---------------------------------------------------------------
 def _of_type(system, cls):
     return [c for c in system.components.values() if isinstance(c, cls)]
 
 
-def _connection_set(system, connector):
-    g = connection_graph(system)
+def _graph(system):
+    return connection_graph(system)
+
+
+def _connection_set(system, connector, g=None):
+    g = g if g is not None else _graph(system)
     return nx.node_connected_component(g, connector)
 
 
-def _owners(system, connector):
-    return {c.owner for c in _connection_set(system, connector) if c is not connector}
-
-
-def _direct_partner(system, connector):
-    """The one connector directly connected to ``connector`` (None when not exactly one)."""
-    partners = system.connections_of(connector)
-    return partners[0] if len(partners) == 1 else None
-
-
-def _actuated_bodies(system):
-    """Flanges driven by an actuator: cylinder rods, and masses pushed by a force source."""
-    out = [c.flange for c in _of_type(system, hy.DoubleActingCylinder)]
-    for f in _of_type(system, tr.Force):
-        for c in _connection_set(system, f.flange):
-            if isinstance(c.owner, tr.Mass):
-                out.append(c.owner.flange)
-    return out
-
-
-def _frictions_on(system, flange):
-    """The Stribeck-type frictions on ``flange`` (a CoulombFriction there is what the
-    diagnosis adds itself, not a friction model of the user's)."""
-    return [o for o in _owners(system, flange)
-            if isinstance(o, (tr.StribeckFriction, tr.AsymmetricStribeckFriction))]
-
-
-def _free_name(system, base):
-    name, k = base, 1
-    while name in system.components or name in system.inputs or name in system.outputs:
-        k += 1
-        name = f"{base}{k}"
-    return name
+def _slug(text: str) -> str:
+    return "".join(ch if ch.isalnum() else "_" for ch in text).strip("_")
 
 
 def _value(system, full):
@@ -137,216 +394,494 @@ def _value(system, full):
     return system[comp].params[p].value
 
 
+def _apparent_mass(structure: st.ModalStructure, flange) -> float:
+    """Driving-point mass [kg] of a modal structure at an attachment flange: 1 / sum_r
+    phi_r(a)^2 of its mass-normalised modes."""
+    dof = structure.attachments[flange.name]
+    return float(1.0 / max(np.sum(structure.Phi[dof] ** 2), 1e-300))
+
+
+#: bodies with inertia (or whose motion is their own): a place for friction, and what keeps a
+#: node on either side of an inserted play well posed
+def _is_body(connector) -> bool:
+    o = connector.owner
+    return isinstance(o, (tr.Mass, st.ModalStructure, tr.Resonator, hy.DoubleActingCylinder,
+                          hy.Piston))
+
+
+def _has_inertia(connector) -> bool:
+    o = connector.owner
+    return isinstance(o, (tr.Mass, st.ModalStructure, tr.Resonator, tr.PositionSource,
+                          tr.Fixed))
+
+
+def _inertia(connector) -> float:
+    o = connector.owner
+    if isinstance(o, (tr.Mass, tr.Resonator)):
+        return o.params["m"].value
+    if isinstance(o, st.ModalStructure):
+        return _apparent_mass(o, connector)
+    return 0.0
+
+
+def _rigid_group(system, connector, g=None) -> set:
+    """The connectors rigidly tied to ``connector``: its connection set and, through every
+    ForceSensor and Lever (which tie the positions of their two flanges), the sets beyond."""
+    g = g if g is not None else _graph(system)
+    group, todo = set(), [connector]
+    while todo:
+        c = todo.pop()
+        if c in group:
+            continue
+        cset = nx.node_connected_component(g, c)
+        group |= cset
+        for m in cset:
+            if isinstance(m.owner, (tr.ForceSensor, tr.Lever)):
+                todo += [p for p in m.owner.ports.values()
+                         if p.domain == "translational" and p not in group]
+    return group
+
+
+def _frictions_in(cset):
+    """The friction elements with a flange in connection set ``cset``."""
+    return [c.owner for c in cset
+            if isinstance(c.owner, (tr.StribeckFriction, tr.AsymmetricStribeckFriction,
+                                    tr.CoulombFriction))]
+
+
+@dataclass
+class Place:
+    """A mechanical place where friction may act: a connection set, named after its most
+    telling member ``rep`` (a body, else a drive, else a force-sensor flange)."""
+    rep: object
+    members: set
+    name: str
+
+
+def mechanical_places(system: System) -> list[Place]:
+    """Every translational connection set that holds a body with inertia (Mass, structure,
+    cylinder rod, piston), or a Force/PositionSource, or a ForceSensor flange (both sides of
+    every sensor), whose rigid group (see _rigid_group) has inertia or a prescribed motion
+    and no Fixed (a rigidly fixed set cannot slide)."""
+    g = _graph(system)
+    seen, out = set(), []
+    for comp in system.components.values():
+        for port in comp.ports.values():
+            if port.domain != "translational" or port in seen:
+                continue
+            cset = nx.node_connected_component(g, port)
+            seen |= cset
+
+            def rank(c):
+                if _is_body(c):
+                    return 0
+                if isinstance(c.owner, (tr.Force, tr.PositionSource)):
+                    return 1
+                if isinstance(c.owner, tr.ForceSensor):
+                    return 2
+                return 9
+            ranked = sorted(cset, key=lambda c: (rank(c), c.full_name))
+            if rank(ranked[0]) == 9:
+                continue
+            group = _rigid_group(system, port, g)
+            if any(isinstance(c.owner, tr.Fixed) for c in group):
+                continue
+            if not any(_has_inertia(c) for c in group):
+                continue
+            rep = ranked[0]
+            flanges = [p for p in rep.owner.ports.values() if p.domain == "translational"]
+            name = rep.owner.name if len(flanges) == 1 else rep.full_name
+            out.append(Place(rep, cset, name))
+    return out
+
+
+def _signal_drivers(system) -> dict:
+    """{signal input connector: the output (or top-level input) that drives it}."""
+    g = _graph(system)
+    out = {}
+    for cset in nx.connected_components(g):
+        first = next(iter(cset))
+        if first.domain != "signal":
+            continue
+        drivers = [c for c in cset if isinstance(c, RealOutput)]
+        if len(drivers) != 1:
+            continue
+        for c in cset:
+            if c is not drivers[0]:
+                out[c] = drivers[0]
+    return out
+
+
+def _is_signal_block(comp) -> bool:
+    return bool(comp.ports) and all(p.domain == "signal" for p in comp.ports.values())
+
+
+def _is_dynamic_block(comp) -> bool:
+    """A signal block with internal variables (states: a transfer function, a controller,
+    a delay)."""
+    return _is_signal_block(comp) and bool(comp.vars)
+
+
+def _input_source(system, channel):
+    """The connector that carries recorded input ``channel``: the top-level input of that
+    name, or the output of the component ``<channel>_recorded`` that plays it back."""
+    if channel in system.inputs:
+        return system.inputs[channel]
+    comp = system.components.get(f"{channel}_recorded")
+    if comp is not None and "y" in comp.ports:
+        return comp.ports["y"]
+    return None
+
+
+def command_paths(system: System, ctx: Context) -> list[tuple]:
+    """Signal connections (driver, input) on a path from a recorded input through signal
+    blocks to the plant: the signal input of a physical component (a valve spool, a force
+    or position source) or, where a recorded input reaches none, the input of a dynamic
+    signal block.  Only direct connections are returned (they can be cut by an insert)."""
+    direct = set()
+    for a, b in system.connections:
+        if a.domain == "signal":
+            direct.add((a, b))
+            direct.add((b, a))
+    fans: dict = {}
+    for inp, drv in _signal_drivers(system).items():
+        if isinstance(inp, RealInput) and not isinstance(inp, RealOutput):
+            fans.setdefault(drv, []).append(inp)
+    out = []
+    for ch in ctx.inputs:
+        src = _input_source(system, ch)
+        if src is None:
+            continue
+        edges, frontier, seen = [], [src], set()
+        while frontier:
+            o = frontier.pop()
+            if o in seen:
+                continue
+            seen.add(o)
+            for inp in sorted(fans.get(o, []), key=lambda c: c.full_name):
+                edges.append((o, inp))
+                if _is_signal_block(inp.owner):
+                    frontier += [p for p in inp.owner.ports.values()
+                                 if isinstance(p, RealOutput)]
+        physical = [e for e in edges if not _is_signal_block(e[1].owner)]
+
+        def is_sink(inp):
+            return (not _is_signal_block(inp.owner)) if physical else _is_dynamic_block(inp.owner)
+        memo: dict = {}
+
+        def leads(edge, stack=()):
+            if edge in memo:
+                return memo[edge]
+            if edge in stack:
+                return False
+            inp = edge[1]
+            ok = is_sink(inp)
+            if not ok and _is_signal_block(inp.owner):
+                outs = [p for p in inp.owner.ports.values() if isinstance(p, RealOutput)]
+                ok = any(leads(e, stack + (edge,)) for e in edges if e[0] in outs)
+            memo[edge] = ok
+            return ok
+        for e in edges:
+            if leads(e) and e in direct and e not in out:
+                out.append(e)
+    return out
+
+
+def slowest_time_constant(system: System) -> float:
+    """The slowest time constant [s] the model's components state cheaply (0 when none):
+    transfer-function poles, time constants (Params in s) of dynamic signal blocks, and
+    1/(2 pi f) of the frequencies (Params in Hz, modal frequencies) of the plant."""
+    taus = []
+    for c in system.components.values():
+        if isinstance(c, sg.TransferFunction) and c.a:
+            poles = np.roots(np.r_[1.0, c.a])
+            taus += [1.0 / abs(p) for p in poles if abs(p) > 0]
+        if _is_dynamic_block(c):
+            taus += [p.value for p in c.params.values() if p.unit == "s" and p.value > 0]
+        source = _is_signal_block(c) and not any(isinstance(p, RealInput) and not
+                                                 isinstance(p, RealOutput)
+                                                 for p in c.ports.values())
+        if not source:
+            taus += [1 / (2 * math.pi * p.value) for p in c.params.values()
+                     if p.unit == "Hz" and p.value > 0]
+        if isinstance(c, st.ModalStructure):
+            w = c.omega[c.omega > 0] * c.params["f_scale"].value
+            taus += [1.0 / float(np.min(w))] if w.size else []
+    return max(taus) if taus else 0.0
+
+
+def _ref(connector) -> str:
+    """The name System._resolve takes for ``connector`` (a top-level input: its name)."""
+    return connector.full_name if connector.owner.name else connector.name
+
+
 # ---- the library ------------------------------------------------------------------------------
-def candidates_for(system: System, outputs, channel_scale: dict) -> list[Candidate]:
-    """Every candidate effect that applies to ``system``.  outputs: the recorded channels;
-    channel_scale: {channel: typical magnitude} for offsets."""
-    out: list[Candidate] = []
-    for maker in (_play, _friction, _dead_time_and_gain, _cylinder_effects, _valve_effects,
-                  _supply_sag, _structural_mode, _parameters):
-        out += maker(system)
-    out += _sensor_offsets(system, outputs, channel_scale)
-    # one component of each kind: an effect already added is refitted through its parameters
-    return [c for c in out if not (c.adds and c.adds in system.components)]
+#: mass added on a side of an inserted play that has no inertia of its own, as a fraction of
+#: the inertia across the play: the moving part between play and actuator is light against
+#: the structure (a model that lumped it into the structure has none there; with none the
+#: node inside the gap would be force-free and undetermined)
+PLAY_SIDE_MASS = 0.05
 
 
-def _play(system):
+@effect("play")
+def play(system: System, ctx: Context) -> list[Candidate]:
+    """Play (backlash) in each connection between a ForceSensor flange and what it pushes,
+    on either side; the gap g [m] from 1e-4 to 0.5 times the displacement scale (from 2 %).
+    An existing Play next to a sensor is refitted instead (complexity 0)."""
+    x = displacement_scale(system, ctx)
+    lo, hi, x0 = 1e-4 * x, 0.5 * x, 0.02 * x
     out = []
     for lc in _of_type(system, tr.ForceSensor):
-        partner = _direct_partner(system, lc.flange_b)
-        if partner is None:
-            continue
-        body = partner.owner
-        existing = [o for o in (body,) if isinstance(o, tr.Play)]
-        if existing:                           # the model has play: is its gap right?
-            p = existing[0]
-            g0 = p.params["g"].value
-            out.append(Candidate(
-                "play", p.name, f"play (backlash) in '{p.name}': gap differs from {g0:g} m",
-                [FitParam(f"{p.name}.g", 1e-6, 3e-3, max(g0, 5e-5))], None,
-                lambda v, n=p.name: {"gap": v[f"{n}.g"]},
-                ("force zero crossing", "velocity reversal"), ("N",), complexity=0, rough=True))
-            continue
-        if not isinstance(body, (st.ModalStructure, tr.Mass)):
-            continue
-        where = f"{lc.name}.flange_b--{partner.full_name}"
+        for side in ("flange_a", "flange_b"):
+            own = lc.ports[side]
+            for partner in system.connections_of(own):
+                body = partner.owner
+                if isinstance(body, tr.Play):
+                    g0 = body.params["g"].value
+                    out.append(Candidate(
+                        "play", body.name, f"play (backlash) in '{body.name}': the gap "
+                        f"differs from {g0:g} m",
+                        [FitParam(f"{body.name}.g", min(lo, 0.5 * g0), max(hi, 2 * g0),
+                                  max(g0, lo), limit=(0.0, INF))], None,
+                        lambda v, n=body.name: {"gap": v[f"{n}.g"]},
+                        ("force zero crossing", "velocity reversal"), ("N", "m"),
+                        complexity=0, rough=True))
+                    continue
+                if isinstance(body, (tr.PositionSensor, tr.VelocitySensor,
+                                     tr.RelativePositionSensor, tr.ForceSensor)):
+                    continue           # a sensor pushes nothing
+                where = f"{own.full_name}--{partner.full_name}"
+                name = f"play_{_slug(lc.name)}_{side[-1]}"
 
-        def build(s, lc=lc.name, partner=partner.full_name, body=body.name):
+                def build(s, own=own.full_name, partner=partner.full_name, name=name, x0=x0):
+                    s = s.copy()
+                    p = s.insert(tr.Play(name, g=x0), s._resolve(own), s._resolve(partner))
+                    _give_inertia(s, p)
+                    return s
+                out.append(Candidate(
+                    "play", where, f"play (backlash) between force sensor '{lc.name}' and "
+                    f"'{body.name}'", [FitParam(f"{name}.g", lo, hi, x0, limit=(0.0, INF))],
+                    build, lambda v, n=name: {"gap": v[f"{n}.g"]},
+                    ("force zero crossing", "velocity reversal"), ("N", "m"), adds=name,
+                    rough=True))
+    return out
+
+
+def _give_inertia(s: System, play_elem) -> None:
+    """After inserting ``play_elem``: a side whose rigid group has no inertia gets a Mass of
+    PLAY_SIDE_MASS times the inertia across the play (1 kg when that is unknown too)."""
+    g = _graph(s)
+    sides = [_rigid_group(s, play_elem.flange_a, g) - {play_elem.flange_a},
+             _rigid_group(s, play_elem.flange_b, g) - {play_elem.flange_b}]
+    for k, port in enumerate((play_elem.flange_a, play_elem.flange_b)):
+        if not any(_has_inertia(c) for c in sides[k]):
+            across = sum(_inertia(c) for c in sides[1 - k]) or 1.0 / PLAY_SIDE_MASS
+            m = s.add(tr.Mass(f"{play_elem.name}_{'ab'[k]}_mass", m=PLAY_SIDE_MASS * across))
+            s.connect(port, m.flange)
+
+
+@effect("friction", "friction_asymmetric")
+def friction(system: System, ctx: Context) -> list[Candidate]:
+    """Friction to ground at every mechanical place (see mechanical_places): Coulomb levels
+    F_c [N] on the force scale F (1e-4 F .. 10 F from 0.1 F), viscous F_v [N s/m] on F over
+    the typical speed; an existing Stribeck-type friction there is refitted (complexity 0)
+    and a symmetric one offered as asymmetric.  Added friction is a tr.CoulombFriction
+    between a new Fixed (flange_a) and the place (flange_b)."""
+    F = force_scale(system, ctx)
+    v_slow, v_typ = velocity_scale(system, ctx)
+    Fv_range = (1e-4 * F / v_typ, 10 * F / max(v_slow, 1e-300), 0.1 * F / v_typ)
+    out = []
+    sig = ("velocity reversal",)
+    units = ("m", "N", "Pa")
+    for place in mechanical_places(system):
+        existing = _frictions_in(place.members)
+        user = [f for f in existing if not isinstance(f, tr.CoulombFriction)]
+        if user:
+            out += _refit_friction(user[0], F, Fv_range, sig, units)
+            continue
+        if existing:
+            continue       # the diagnosis' own friction: refitted through 'adds' elsewhere
+        name = f"friction_{_slug(place.name)}"
+        rep = place.rep
+
+        def build(s, rep=_ref(rep), name=name):
             s = s.copy()
-            a, b = s[lc].flange_b, s._resolve(partner)
-            name = "play"
-            lumped = getattr(s[body], "lumped_mass", 0.0)
-            if lumped and isinstance(s[body], st.EulerBernoulliBeam):
-                # the rigid model lumped the rod into the structure: give it back to the rod
-                old = s[body]
-                geo = dict(old.geometry)
-                geo["m_tip"] = geo["m_tip"] - lumped
-                new = st.EulerBernoulliBeam(old.name, n_modes=old.n_modes,
-                                            **{k: v for k, v in geo.items()},
-                                            **{k: p.value for k, p in old.params.items()})
-                new.lumped_mass = 0.0
-                s.replace(old.name, new)
-                b = s._resolve(partner)
-                # the rod moves with the piston, on the actuator's side of the load cell
-                rod = s.add(tr.Mass("rod", m=lumped))
-                s.connect(s[lc].flange_a, rod.flange)
-                # outputs that removed the rod's inertia from the load-cell force no longer must
-                for key, (info, expr) in list(s.outputs.items()):
-                    if key == "F_loadcell":
-                        s.outputs[key] = (info, s[lc].y.v)
-                _rewire_force_feedback(s, lc)
-            s.insert(tr.Play(name, g=1e-4), a, b)
+            ground = s.add(tr.Fixed(f"{name}_ground"))
+            f = s.add(tr.CoulombFriction(name))
+            s.connect(ground.flange, f.flange_a)
+            s.connect(f.flange_b, s._resolve(rep))
             return s
+        lo, hi, x0 = _levels(F)
+        fv = FitParam(f"{name}.F_v", *Fv_range, limit=(0.0, INF))
+        pos = FitParam(f"{name}.F_c_pos", lo, hi, x0, limit=(0.0, INF))
+        neg = FitParam(f"{name}.F_c_neg", lo, hi, x0, limit=(0.0, INF))
         out.append(Candidate(
-            "play", where, f"play (backlash) in the interface between load cell '{lc.name}' "
-            f"and '{body.name}'", [FitParam("play.g", 1e-6, 3e-3, 1e-4)], build,
-            lambda v: {"gap": v["play.g"]}, ("force zero crossing", "velocity reversal"),
-            ("N",), adds="play", rough=True))
-    return out
-
-
-def _rewire_force_feedback(s, lc):
-    """After un-lumping, a RealExpression that compensated the rod inertia is replaced by the
-    load cell itself wherever it fed back."""
-    for comp in list(s.components.values()):
-        if type(comp).__name__ == "RealExpression" and "y" in comp.ports:
-            for other in s.connections_of(comp.ports["y"]):
-                s.disconnect(comp.ports["y"], other)
-                s.connect(s[lc].y, other)
-            s.remove(comp.name)
-
-
-def _friction(system):
-    out = []
-    for flange in _actuated_bodies(system):
-        owner = flange.owner.name
-        fr = _frictions_on(system, flange)
-        if fr and isinstance(fr[0], tr.StribeckFriction):
-            f = fr[0]
-            n = f.name
-            Fc, Fs, Fv = (f.params[k].value for k in ("F_c", "F_s", "F_v"))
-            out.append(Candidate(
-                "friction", n, f"friction of '{n}' differs from its model values",
-                [FitParam(f"{n}.F_c", 1.0, 2e4, max(Fc, 10.0)),
-                 FitParam(f"{n}.F_s", 1.0, 4e4, max(Fs, 10.0)),
-                 FitParam(f"{n}.F_v", 1.0, 2e5, max(Fv, 10.0))], None,
-                lambda v, n=n: {"coulomb": v[f"{n}.F_c"], "breakaway": v[f"{n}.F_s"],
-                                "viscous": v[f"{n}.F_v"]},
-                ("velocity reversal",), ("m", "N", "Pa"), complexity=0))
-
-            def build_asym(s, n=n):
-                s = s.copy()
-                old = s[n]
-                p = {k: v.value for k, v in old.params.items()}
-                new = tr.AsymmetricStribeckFriction(
-                    n, F_s_pos=p["F_s"], F_s_neg=p["F_s"], F_c_pos=p["F_c"], F_c_neg=p["F_c"],
-                    F_v=p["F_v"], c_v=p["c_v"], v_th=p["v_th"])
-                s.replace(n, new)
-                return s
-            out.append(Candidate(
-                "friction_asymmetric", n, f"friction of '{n}' differs between the two "
-                "sliding directions",
-                [FitParam(f"{n}.F_c_pos", 1.0, 2e4, max(Fc, 10.0)),
-                 FitParam(f"{n}.F_c_neg", 1.0, 2e4, max(Fc, 10.0))], build_asym,
-                lambda v, n=n: {"coulomb_pos": v[f"{n}.F_c_pos"],
-                                "coulomb_neg": v[f"{n}.F_c_neg"]},
-                ("velocity reversal",), ("m", "N", "Pa"),
-                fixed={f"{n}.F_s_pos": max(Fs, Fc), f"{n}.F_s_neg": max(Fs, Fc)}))
-            continue
-        if fr:
-            continue
-        for asym in (False, True):
-            def build(s, owner=owner):
-                s = s.copy()
-                ground = s.add(tr.Fixed("friction_ground"))
-                f = s.add(tr.CoulombFriction("friction_added"))
-                s.connect(ground.flange, f.flange_a)
-                s.connect(f.flange_b, s[owner].ports["flange"])
-                return s
-            if asym:
-                params = [FitParam("friction_added.F_c_pos", 1.0, 2e4, 100.0),
-                          FitParam("friction_added.F_c_neg", 1.0, 2e4, 100.0)]
-                words = f"friction on '{owner}', different in the two directions, is missing"
-                translate = lambda v: {"coulomb_pos": v["friction_added.F_c_pos"],  # noqa: E731
-                                       "coulomb_neg": v["friction_added.F_c_neg"],
-                                       "viscous": v["friction_added.F_v"]}
-            else:
-                params = [FitParam("friction_added.F_c_pos", 1.0, 2e4, 100.0)]
-                words = f"friction on '{owner}' (seals, guides) is missing"
-                translate = lambda v: {"coulomb": v["friction_added.F_c_pos"],  # noqa: E731
-                                       "breakaway": v["friction_added.F_c_pos"],
-                                       "viscous": v["friction_added.F_v"]}
-            params.append(FitParam("friction_added.F_v", 1.0, 2e5, 100.0))
-            out.append(Candidate("friction_asymmetric" if asym else "friction", owner, words,
-                                 params, build, translate, ("velocity reversal",),
-                                 ("m", "N", "Pa"), complexity=2 if asym else 1,
-                                 tie={"friction_added.F_c_neg": "friction_added.F_c_pos"}
-                                 if not asym else {}, adds="friction_added"))
-    return out
-
-
-def _command_paths(system):
-    """Signal connections into actuator commands: (source connector, valve/force input)."""
-    out = []
-    targets = [v.u for v in _of_type(system, hy.ServoValve4Way)]
-    targets += [f.f for f in _of_type(system, tr.Force)]
-    for tgt in targets:
-        src = _direct_partner(system, tgt)
-        if src is not None:
-            out.append((src, tgt))
-    return out
-
-
-def _dead_time_and_gain(system):
-    out = []
-    for src, tgt in _command_paths(system):
-        where = f"{src.full_name} -> {tgt.full_name}"
-
-        def build(s, src=src.full_name if src.owner.name else src.name, tgt=tgt.full_name):
-            s = s.copy()
-            d = sg.TransportDelay("delay", order=4, T=2e-3)
-            s.insert(d, s._resolve(src), s._resolve(tgt), port_a="u", port_b="y")
-            return s
+            "friction", place.name, f"friction on '{place.name}' (seals, guides, contact) is "
+            "missing", [pos, fv], build,
+            lambda v, n=name: {"coulomb": v[f"{n}.F_c_pos"], "breakaway": v[f"{n}.F_c_pos"],
+                               "viscous": v[f"{n}.F_v"]}, sig, units,
+            tie={f"{name}.F_c_neg": f"{name}.F_c_pos"}, adds=name))
         out.append(Candidate(
-            "dead_time", where, f"a dead time (transport delay) in the command path {where}",
-            [FitParam("delay.T", 5e-5, 0.05, 2e-3)], build, lambda v: {"delay": v["delay.T"]},
-            (), ("m", "N", "Pa", ""), adds="delay"))
-        valve = tgt.owner
-        if isinstance(valve, hy.ServoValve4Way):
-            n, K = valve.name, valve.params["K_v"].value
-            out.append(Candidate(
-                "gain", n, f"the gain of the valve driver / valve '{n}' is off",
-                [FitParam(f"{n}.K_v", 0.05 * abs(K), 20 * abs(K), K)], None,
-                lambda v, n=n, K=K: {"factor": v[f"{n}.K_v"] / K}, (), ("m", "N", "Pa", ""),
-                complexity=0))
-        else:
-            def build_gain(s, src=src.full_name if src.owner.name else src.name, tgt=tgt.full_name):
+            "friction_asymmetric", place.name, f"friction on '{place.name}', different in "
+            "the two sliding directions, is missing", [pos, neg, fv], build,
+            lambda v, n=name: {"coulomb_pos": v[f"{n}.F_c_pos"],
+                               "coulomb_neg": v[f"{n}.F_c_neg"], "viscous": v[f"{n}.F_v"]},
+            sig, units, complexity=2, adds=name))
+    return out
+
+
+def _refit_friction(f, F, Fv_range, sig, units):
+    n = f.name
+    p = {k: v.value for k, v in f.params.items()}
+
+    def level(key):
+        return FitParam(f"{n}.{key}", *_levels(F, p[key]), limit=(0.0, INF))
+    lo, hi, _ = Fv_range
+    fv = FitParam(f"{n}.F_v", min(lo, 0.1 * p["F_v"] or lo), max(hi, 10 * p["F_v"]),
+                  p["F_v"] or Fv_range[2], limit=(0.0, INF))
+    if isinstance(f, tr.AsymmetricStribeckFriction):
+        return [Candidate(
+            "friction_asymmetric", n, f"friction of '{n}' differs from its model values",
+            [level("F_c_pos"), level("F_c_neg"), level("F_s_pos"), level("F_s_neg"), fv],
+            None, lambda v, n=n: {"coulomb_pos": v[f"{n}.F_c_pos"],
+                                  "coulomb_neg": v[f"{n}.F_c_neg"], "viscous": v[f"{n}.F_v"]},
+            sig, units, complexity=0)]
+    out = [Candidate(
+        "friction", n, f"friction of '{n}' differs from its model values",
+        [level("F_c"), level("F_s"), fv], None,
+        lambda v, n=n: {"coulomb": v[f"{n}.F_c"], "breakaway": v[f"{n}.F_s"],
+                        "viscous": v[f"{n}.F_v"]}, sig, units, complexity=0)]
+
+    def build_asym(s, n=n):
+        s = s.copy()
+        old = s[n]
+        q = {k: v.value for k, v in old.params.items()}
+        s.replace(n, tr.AsymmetricStribeckFriction(
+            n, F_s_pos=q["F_s"], F_s_neg=q["F_s"], F_c_pos=q["F_c"], F_c_neg=q["F_c"],
+            F_v=q["F_v"], c_v=q["c_v"], v_th=q["v_th"]))
+        return s
+    Fs = max(p["F_s"], p["F_c"])
+    out.append(Candidate(
+        "friction_asymmetric", n, f"friction of '{n}' differs between the two sliding "
+        "directions",
+        [FitParam(f"{n}.F_c_pos", *_levels(F, p["F_c"]), limit=(0.0, INF)),
+         FitParam(f"{n}.F_c_neg", *_levels(F, p["F_c"]), limit=(0.0, INF))], build_asym,
+        lambda v, n=n: {"coulomb_pos": v[f"{n}.F_c_pos"], "coulomb_neg": v[f"{n}.F_c_neg"]},
+        sig, units, fixed={f"{n}.F_s_pos": Fs, f"{n}.F_s_neg": Fs}))
+    return out
+
+
+def dead_time_range(system: System, ctx: Context) -> tuple[float, float, float]:
+    """(lower, upper, initial) of a dead time [s]: from dt/10 to the smaller of a quarter of
+    the record and ten times the slowest time constant of the model, from 3 dt."""
+    tau = slowest_time_constant(system)
+    upper = ctx.duration / 4
+    if tau > 0:
+        upper = min(upper, 10 * tau)
+    lower = 0.1 * ctx.dt
+    upper = max(upper, 10 * lower)
+    return lower, upper, float(np.clip(3 * ctx.dt, lower, 0.5 * upper))
+
+
+@effect("dead_time", "gain")
+def command_path(system: System, ctx: Context) -> list[Candidate]:
+    """A dead time (sg.TransportDelay, Padé order 4) and a gain (sg.Gain, 0.05 .. 20) in
+    every signal connection of command_paths; where the path ends at a ServoValve4Way its
+    own K_v is the gain candidate (complexity 0).  A delay right after a Gain equals one
+    before it and is offered once; an inserted gain next to a Gain block whose k is fitted
+    as a parameter is not offered."""
+    lower, upper, x0 = dead_time_range(system, ctx)
+    paths = command_paths(system, ctx)
+    on_path = {inp for _, inp in paths}
+    units = tuple(sorted(set(ctx.units.values()))) or ("m", "N", "Pa", "")
+    out = []
+    valves = set()
+    for src, tgt in paths:
+        where = f"{_ref(src)} -> {tgt.full_name}"
+        tag = _slug(f"{tgt.owner.name}_{tgt.name}")
+        if not (isinstance(src.owner, sg.Gain) and src.owner.u in on_path):
+            name = f"dead_time_{tag}"
+
+            def build(s, src=_ref(src), tgt=tgt.full_name, name=name, x0=x0):
                 s = s.copy()
-                s.insert(sg.Gain("driver_gain", k=1.0), s._resolve(src),
+                s.insert(sg.TransportDelay(name, order=4, T=x0), s._resolve(src),
                          s._resolve(tgt), port_a="u", port_b="y")
                 return s
             out.append(Candidate(
-                "gain", where, f"the actuator gain on {where} is off",
-                [FitParam("driver_gain.k", 0.05, 20.0, 1.0)], build_gain,
-                lambda v: {"factor": v["driver_gain.k"]}, (), ("m", "N", "Pa", ""),
-                adds="driver_gain"))
+                "dead_time", where, f"a dead time (transport delay) in the signal path "
+                f"{where}", [FitParam(f"{name}.T", lower, upper, x0,
+                                      limit=(0.0, ctx.duration / 2))], build,
+                lambda v, n=name: {"delay": v[f"{n}.T"]}, (), units, adds=name))
+        valve = tgt.owner
+        if isinstance(valve, hy.ServoValve4Way):
+            if valve.name in valves:
+                continue
+            valves.add(valve.name)
+            n, K = valve.name, valve.params["K_v"].value
+            if K == 0:
+                continue
+            p = _relative(f"{n}.K_v", K, 0.05, 20.0, limit=(1e-3 * abs(K), 1e3 * abs(K)))
+            out.append(Candidate(
+                "gain", n, f"the gain of the valve driver / valve '{n}' is off", [p], None,
+                lambda v, n=n, K=K: {"factor": v[f"{n}.K_v"] / K}, (), units, complexity=0))
+            continue
+        if any(isinstance(o, sg.Gain) and o.params["k"].value != 0
+               for o in (src.owner, tgt.owner)):
+            continue
+        name = f"gain_{tag}"
+
+        def build_gain(s, src=_ref(src), tgt=tgt.full_name, name=name):
+            s = s.copy()
+            s.insert(sg.Gain(name, k=1.0), s._resolve(src), s._resolve(tgt),
+                     port_a="u", port_b="y")
+            return s
+        out.append(Candidate(
+            "gain", where, f"the gain of the signal path {where} is off",
+            [FitParam(f"{name}.k", 0.05, 20.0, 1.0, limit=(1e-3, 1e3))], build_gain,
+            lambda v, n=name: {"factor": v[f"{n}.k"]}, (), units, adds=name))
     return out
 
 
-def _cylinder_effects(system):
+@effect("sensor_offset")
+def sensor_offset(system: System, ctx: Context) -> list[Candidate]:
+    """An offset on every recorded output: a sg.Constant added to the output, within +-2
+    times the channel's recorded spread (limit +-20 times)."""
+    out = []
+    for ch in ctx.outputs:
+        if ch not in system.outputs:
+            continue
+        mag = max(ctx.scale.get(ch, 1.0), 1e-12)
+        name = f"offset_{_slug(ch)}"
+
+        def build(s, ch=ch, name=name):
+            s = s.copy()
+            c = s.add(sg.Constant(name, k=0.0))
+            info, expr = s.outputs[ch]
+            s.outputs[ch] = (info, expr + c.y.v)
+            return s
+        out.append(Candidate(
+            "sensor_offset", ch, f"the sensor of channel {ch} has an offset",
+            [FitParam(f"{name}.k", -2 * mag, 2 * mag, 0.0, log=False,
+                      limit=(-20 * mag, 20 * mag))], build,
+            lambda v, ch=ch, n=f"{name}.k": {"offset": v[n], "channel": ch}, (),
+            (ctx.units.get(ch, ""),), adds=name))
+    return out
+
+
+@effect("entrained_air")
+def entrained_air(system: System, ctx: Context) -> list[Candidate]:
+    """Entrained air in the oil of every cylinder (air volume fraction at atmospheric
+    pressure, 1e-5 .. 0.3, limit 0 .. 1): a DoubleActingCylinder becomes an
+    EntrainedAirCylinder; an existing one has its fraction refitted."""
     out = []
     for cyl in _of_type(system, hy.DoubleActingCylinder):
         n = cyl.name
-        out.append(Candidate(
-            "leakage", n, f"cross-piston leakage in cylinder '{n}'",
-            [FitParam(f"{n}.C_leak", 1e-15, 1e-9, 1e-12)], None,
-            lambda v, n=n: {"coefficient": v[f"{n}.C_leak"]}, ("pressure peak",), ("Pa", "m"),
-            complexity=1))
         if isinstance(cyl, hy.EntrainedAirCylinder):
             a0 = cyl.params["air_fraction"].value
             out.append(Candidate(
                 "entrained_air", n, f"entrained air in the oil of '{n}'",
-                [FitParam(f"{n}.air_fraction", 1e-5, 0.3, max(a0, 1e-3))], None,
+                [FitParam(f"{n}.air_fraction", min(1e-5, a0 or 1e-5), 0.3, max(a0, 1e-3),
+                          limit=(0.0, 1.0))], None,
                 lambda v, n=n: {"air_fraction": v[f"{n}.air_fraction"]}, (), ("Pa", "N", "m"),
                 complexity=0))
             continue
@@ -355,116 +890,274 @@ def _cylinder_effects(system):
             s = s.copy()
             old = s[n]
             p = {k: v.value for k, v in old.params.items()}
-            new = hy.EntrainedAirCylinder(n, p_A0=old.vars["p_A"].start,
-                                          p_B0=old.vars["p_B"].start, **p)
-            s.replace(n, new)
+            s.replace(n, hy.EntrainedAirCylinder(n, p_A0=old.vars["p_A"].start,
+                                                 p_B0=old.vars["p_B"].start, **p))
             return s
         out.append(Candidate(
             "entrained_air", n, f"entrained air in the oil of cylinder '{n}' (pressure-"
-            "dependent stiffness)", [FitParam(f"{n}.air_fraction", 1e-5, 0.3, 5e-3)], build,
+            "dependent stiffness)", [FitParam(f"{n}.air_fraction", 1e-5, 0.3, 5e-3,
+                                              limit=(0.0, 1.0))], build,
             lambda v, n=n: {"air_fraction": v[f"{n}.air_fraction"]}, (), ("Pa", "N", "m")))
     return out
 
 
-def _valve_effects(system):
+def _valve_of(system, cyl):
+    """The ServoValve4Way whose port A or B feeds ``cyl`` directly, or None."""
+    g = _graph(system)
+    for port in (cyl.port_A, cyl.port_B):
+        for c in nx.node_connected_component(g, port):
+            if isinstance(c.owner, hy.ServoValve4Way):
+                return c.owner
+    return None
+
+
+def _supply_pressure(system, ctx) -> float:
+    """Supply pressure [Pa]: the largest PressureSource, else the largest pressure channel's
+    spread times 3, else 10 MPa."""
+    p = [c.params["p"].value for c in _of_type(system, hy.PressureSource)
+         if c.params["p"].value > 0]
+    if p:
+        return max(p)
+    pc = _channels(ctx, "Pa")
+    return 3 * max(pc) if pc else 1e7
+
+
+def _rated_flow(valve, p_s) -> float:
+    """Flow [m3/s] of one fully open land of ``valve`` at the supply pressure p_s [Pa]."""
+    C, A, rho = (valve.params[k].value for k in ("C_d", "A_port", "rho"))
+    return C * A * math.sqrt(2 * p_s / rho)
+
+
+@effect("leakage")
+def leakage(system: System, ctx: Context) -> list[Candidate]:
+    """Cross-piston leakage C_leak [m3/(s Pa)] of every cylinder, on the scale C = Q / p_s
+    of its valve's rated flow Q at the supply pressure p_s (or the piston area times the
+    typical speed): 1e-4 C .. C from 1e-2 C; an existing leakage is refitted."""
     out = []
-    for v in _of_type(system, hy.ServoValve4Way):
-        n, Ap = v.name, v.params["A_port"].value
+    p_s = _supply_pressure(system, ctx)
+    _, v_typ = velocity_scale(system, ctx)
+    for cyl in _of_type(system, hy.DoubleActingCylinder):
+        n = cyl.name
+        valve = _valve_of(system, cyl)
+        Q = _rated_flow(valve, p_s) if valve else cyl.params["A_p"].value * v_typ
+        C = Q / p_s
+        c0 = cyl.params["C_leak"].value
+        lo, hi, x0 = 1e-4 * C, C, 1e-2 * C
+        if c0 > 0:
+            lo, hi, x0 = min(lo, 0.1 * c0), max(hi, 10 * c0), c0
         out.append(Candidate(
-            "valve_underlap", n, f"underlap / null leakage of servo valve '{n}'",
-            [FitParam(f"{n}.A_leak", 1e-4 * Ap, 0.2 * Ap, 0.01 * Ap)], None,
-            lambda val, n=n, Ap=Ap: {"underlap": val[f"{n}.A_leak"] / Ap}, (), ("Pa", "m", "N")))
+            "leakage", n, f"cross-piston leakage in cylinder '{n}'",
+            [FitParam(f"{n}.C_leak", lo, hi, x0, limit=(0.0, INF))], None,
+            lambda v, n=n: {"coefficient": v[f"{n}.C_leak"]}, ("pressure peak",), ("Pa", "m"),
+            complexity=1))
     return out
 
 
-def _supply_sag(system):
+@effect("valve_underlap")
+def valve_underlap(system: System, ctx: Context) -> list[Candidate]:
+    """Underlap / null leakage of every servo valve: the land area A_leak at the null
+    position, 1e-4 .. 0.2 times the full land area A_port (limit 0 .. A_port)."""
     out = []
     for v in _of_type(system, hy.ServoValve4Way):
-        src = _direct_partner(system, v.port_P)
-        if src is None or not isinstance(src.owner, hy.PressureSource):
-            continue
-        where = f"{src.full_name}--{v.port_P.full_name}"
+        n, Ap = v.name, v.params["A_port"].value
+        a0 = v.params["A_leak"].value
+        x0 = a0 if a0 > 0 else 0.01 * Ap
+        out.append(Candidate(
+            "valve_underlap", n, f"underlap / null leakage of servo valve '{n}'",
+            [FitParam(f"{n}.A_leak", min(1e-4 * Ap, x0), max(0.2 * Ap, x0), x0,
+                      limit=(0.0, Ap))], None,
+            lambda val, n=n, Ap=Ap: {"underlap": val[f"{n}.A_leak"] / Ap}, (), ("Pa", "m", "N"),
+            complexity=0 if a0 > 0 else 1))
+    return out
 
-        def build(s, src=src.full_name, tgt=v.port_P.full_name):
+
+@effect("supply_sag")
+def supply_sag(system: System, ctx: Context) -> list[Candidate]:
+    """The supply pressure sagging under flow, between a PressureSource and the valve it
+    feeds directly: a LaminarResistance R [Pa s/m3] on the scale R0 = p_s / Q (the drop of
+    the whole supply pressure at the valve's rated flow), 1e-4 R0 .. 10 R0 from 0.1 R0, and a
+    volume of twice the cylinders' chamber volume (the Volume default without cylinders)."""
+    out = []
+    cyl_v = [c.params["V_0"].value for c in _of_type(system, hy.DoubleActingCylinder)]
+    V = 2 * sum(cyl_v) if cyl_v else hy.Volume.param_declarations()["V"].default
+    for v in _of_type(system, hy.ServoValve4Way):
+        partners = system.connections_of(v.port_P)
+        if len(partners) != 1 or not isinstance(partners[0].owner, hy.PressureSource):
+            continue
+        src = partners[0]
+        p0 = src.owner.params["p"].value
+        R0 = max(p0, 1.0) / _rated_flow(v, max(p0, 1.0))
+        where = f"{src.full_name}--{v.port_P.full_name}"
+        name = f"supply_line_{_slug(v.name)}"
+
+        def build(s, src=src.full_name, tgt=v.port_P.full_name, name=name, R=0.1 * R0, p0=p0):
             s = s.copy()
-            line = hy.LaminarResistance("supply_line", R=1e10)
             a, b = s._resolve(src), s._resolve(tgt)
-            s.insert(line, a, b, port_a="port_a", port_b="port_b")
-            p0 = a.owner.params["p"].value
-            vol = s.add(hy.Volume("supply_volume", V=2e-4, p0=p0))
+            s.insert(hy.LaminarResistance(name, R=R), a, b, port_a="port_a", port_b="port_b")
+            vol = s.add(hy.Volume(f"{name}_volume", V=V, p0=p0))
             s.connect(vol.port, b)
             return s
         out.append(Candidate(
             "supply_sag", where, f"the supply pressure sags under flow ({where}: line "
-            "resistance)", [FitParam("supply_line.R", 1e7, 1e14, 1e10)], build,
-            lambda val: {"resistance": val["supply_line.R"]}, ("pressure peak",), ("Pa",),
-            adds="supply_line"))
+            "resistance)", [FitParam(f"{name}.R", 1e-4 * R0, 10 * R0, 0.1 * R0,
+                                     limit=(0.0, INF))], build,
+            lambda val, n=name: {"resistance": val[f"{n}.R"]}, ("pressure peak",), ("Pa",),
+            adds=name))
     return out
 
 
-def _structural_mode(system):
+@effect("structural_mode")
+def structural_mode(system: System, ctx: Context) -> list[Candidate]:
+    """An unmodelled mode (tr.Resonator) on every flange of a ModalStructure: frequency f
+    [Hz] between a few cycles per record and 0.4 / dt, from the geometric mean of the two;
+    modal mass from 2e-3 to 10 times the structure's driving-point mass there, from 0.2
+    times; damping ratio 1e-3 .. 0.5."""
     out = []
+    f_lo, _, f_hi = 4.0 / ctx.duration, None, 0.4 / ctx.dt
     for structure in _of_type(system, st.ModalStructure):
+        f0 = math.sqrt(f_lo * f_hi)
         for port in structure.flanges.values():
             where = port.full_name
+            m_app = _apparent_mass(structure, port)
+            name = f"mode_{_slug(where)}"
 
-            def build(s, where=where):
+            def build(s, where=where, name=name, m=0.2 * m_app, f=f0):
                 s = s.copy()
-                r = s.add(tr.Resonator("mode", m=5.0, f=50.0, zeta=0.05))
+                r = s.add(tr.Resonator(name, m=m, f=f, zeta=0.05))
                 s.connect(r.flange, s._resolve(where))
                 return s
             out.append(Candidate(
                 "structural_mode", where, f"an unmodelled structural mode at {where}",
-                [FitParam("mode.f", 2.0, 1000.0, 50.0), FitParam("mode.zeta", 1e-3, 0.5, 0.05),
-                 FitParam("mode.m", 0.05, 200.0, 5.0)], build,
-                lambda val: {"frequency": val["mode.f"], "damping": val["mode.zeta"],
-                             "modal_mass": val["mode.m"]}, (), ("N", "m"), complexity=2,
-                adds="mode"))
+                [FitParam(f"{name}.f", f_lo, f_hi, f0, limit=(0.0, INF)),
+                 FitParam(f"{name}.zeta", 1e-3, 0.5, 0.05, limit=(0.0, 2.0)),
+                 FitParam(f"{name}.m", 2e-3 * m_app, 10 * m_app, 0.2 * m_app,
+                          limit=(0.0, INF))], build,
+                lambda val, n=name: {"frequency": val[f"{n}.f"], "damping": val[f"{n}.zeta"],
+                                     "modal_mass": val[f"{n}.m"]}, (), ("N", "m"),
+                complexity=2, adds=name))
     return out
 
 
-#: parameters people get wrong, by component type: (parameter, lower factor, upper factor)
-UNCERTAIN = [(hy.DoubleActingCylinder, "V_0", 0.3, 3.0), (hy.DoubleActingCylinder, "E", 0.3, 2.0),
-             (tr.Mass, "m", 0.3, 3.0), (st.ModalStructure, "f_scale", 0.6, 1.6),
-             (st.ModalStructure, "zeta", 0.1, 10.0), (hy.ServoValve4Way, "f_v", 0.3, 3.0),
-             (hy.PressureSource, "p", 0.5, 1.3), (tr.Damper, "d", 0.1, 10.0),
-             (tr.Spring, "c", 0.3, 3.0)]
+# ---- model parameters -------------------------------------------------------------------------
+class FittableTransferFunction(sg.TransferFunction):
+    """A TransferFunction whose coefficients are FMU parameters (so a fit can change them
+    without recompiling): the monic denominator's a_1 .. a_n and the numerator's b_0 .. b_n
+    of controllable_canonical, each declared uncertain by ``param_fit`` (0.2 .. 5 times its
+    value).  The state scaling w0 stays the one of the coefficients it was built with.
+
+    ``FittableTransferFunction.like(tf)`` makes the twin of a TransferFunction ``tf``: same
+    name, ports and response.  Ports: u, y."""
+    FACTORS = (0.2, 5.0)
+
+    @classmethod
+    def like(cls, tf: sg.TransferFunction) -> "FittableTransferFunction":
+        """The fittable twin of ``tf`` (same name, coefficients and start)."""
+        return cls(tf.name, num=list(tf.b), den=[1.0] + list(tf.a))
+
+    def setup(self):
+        super().setup()
+        self.param_fit = {}
+        for key, value in [(f"a_{j}", c) for j, c in enumerate(self.a, 1)] + \
+                          [(f"b_{j}", c) for j, c in enumerate(self.b)]:
+            info = ParamInfo(sp.Symbol(f"{self.name}.{key}", real=True), float(value), "",
+                             f"transfer-function coefficient {key}", owner=self.name)
+            self.params[key] = info
+            self.param_fit[key] = self.FACTORS
+
+    def equations(self):
+        a = [self.params[f"a_{j}"].symbol for j in range(1, len(self.a) + 1)]
+        b = [self.params[f"b_{j}"].symbol for j in range(len(self.b))]
+        return sg.controllable_canonical(self.u.v, self.y.v, self.x, a, b, self.w0)
 
 
-def _parameters(system):
+def uncertainty_of(comp, pname: str) -> tuple[float, float] | None:
+    """The (lo_factor, hi_factor) a component declares for parameter ``pname`` [-]: its
+    ``param_fit`` entry (parameters made at construction), else the class's
+    ``Param(fit=...)`` (a per-mode ``zeta_3`` takes the declaration of ``zeta``); None when
+    the value is known."""
+    own = getattr(comp, "param_fit", None) or {}
+    if pname in own:
+        return own[pname]
+    decl = type(comp).param_declarations()
+    if pname not in decl and "_" in pname and pname.rsplit("_", 1)[1].isdigit():
+        pname = pname.rsplit("_", 1)[0]
+    return decl[pname].fit if pname in decl else None
+
+
+@effect("parameter")
+def parameter(system: System, ctx: Context) -> list[Candidate]:
+    """A refit (complexity 0) of every parameter a component declares uncertain
+    (uncertainty_of), within its factor range clipped to the parameter's min/max, which are
+    its limit; parameters at zero are skipped.  Every plain TransferFunction gets one
+    candidate fitting its nonzero coefficients together, by becoming a
+    FittableTransferFunction (whose coefficients are then ordinary uncertain parameters)."""
     out = []
-    for cls, pname, lo, hi in UNCERTAIN:
-        for comp in _of_type(system, cls):
-            if pname not in comp.params:
-                continue
-            v0 = comp.params[pname].value
-            if v0 <= 0:
+    for comp in system.components.values():
+        for pname, info in comp.params.items():
+            fit = uncertainty_of(comp, pname)
+            v0 = info.value
+            if fit is None or v0 == 0:
                 continue
             full = f"{comp.name}.{pname}"
+            lim = (info.min if info.min is not None else (0.0 if v0 > 0 else -INF),
+                   info.max if info.max is not None else (INF if v0 > 0 else 0.0))
+            p = _relative(full, v0, fit[0], fit[1], limit=lim, clip=(info.min, info.max))
+            if not p.lower < p.upper:
+                continue
             out.append(Candidate(
-                "parameter", full, f"parameter {full} = {v0:g} {comp.params[pname].unit} is off",
-                [FitParam(full, lo * v0, hi * v0, v0)], None,
-                lambda v, full=full: {"name": full, "value": v[full]}, (), (), complexity=0))
+                "parameter", full, f"parameter {full} = {v0:g} {info.unit} is off".rstrip(),
+                [p], None, lambda v, full=full: {"name": full, "value": v[full]}, (), (),
+                complexity=0))
+        if isinstance(comp, sg.TransferFunction) and \
+                not isinstance(comp, FittableTransferFunction):
+            out += _transfer_function(comp)
     return out
 
 
-def _sensor_offsets(system, outputs, scale):
+def _transfer_function(tf: sg.TransferFunction) -> list[Candidate]:
+    coef = [(f"a_{j}", c) for j, c in enumerate(tf.a, 1)] + \
+           [(f"b_{j}", c) for j, c in enumerate(tf.b)]
+    lo, hi = FittableTransferFunction.FACTORS
+    params = [_relative(f"{tf.name}.{k}", c, lo, hi, limit=(0.0, INF) if c > 0 else (-INF, 0.0))
+              for k, c in coef if c != 0]
+    if not params:
+        return []
+    n = tf.name
+
+    def build(s, n=n):
+        s = s.copy()
+        s.replace(n, FittableTransferFunction.like(s[n]))
+        return s
+
+    def translate(v, n=n, na=len(tf.a), nb=len(tf.b), base=dict(coef)):
+        get = {k: v.get(f"{n}.{k}", c) for k, c in base.items()}
+        return {"name": n, "den": [1.0] + [get[f"a_{j}"] for j in range(1, na + 1)],
+                "num": [get[f"b_{j}"] for j in range(nb)]}
+    return [Candidate(
+        "parameter", n, f"the coefficients of transfer function '{n}' are off", params, build,
+        translate, (), (), complexity=0)]
+
+
+@effect("sensor_gain")
+def sensor_gain(system: System, ctx: Context) -> list[Candidate]:
+    """A calibration (gain) error of every recorded output's sensor: the output multiplied
+    by a fitted factor (a sg.Constant's output), 0.2 .. 5 from 1 (limit 1e-3 .. 1e3).
+    Distinct from ``gain``, which scales a command on its way into the plant."""
     out = []
-    for ch in outputs:
+    for ch in ctx.outputs:
         if ch not in system.outputs:
             continue
-        mag = max(scale.get(ch, 1.0), 1e-12)
+        name = f"sensor_gain_{_slug(ch)}"
 
-        def build(s, ch=ch):
+        def build(s, ch=ch, name=name):
             s = s.copy()
-            c = s.add(sg.Constant(f"offset_{ch}", k=0.0))
+            c = s.add(sg.Constant(name, k=1.0))
             info, expr = s.outputs[ch]
-            s.outputs[ch] = (info, expr + c.y.v)
+            s.outputs[ch] = (info, c.y.v * expr)
             return s
-        name = f"offset_{ch}.k"
         out.append(Candidate(
-            "sensor_offset", ch, f"the sensor of channel {ch} has an offset",
-            [FitParam(name, -2 * mag, 2 * mag, 0.0, log=False)], build,
-            lambda v, ch=ch, name=name: {"offset": v[name], "channel": ch}, (), (),
-            adds=f"offset_{ch}"))
+            "sensor_gain", ch, f"the sensor of channel {ch} is miscalibrated (gain)",
+            [FitParam(f"{name}.k", 0.2, 5.0, 1.0, limit=(1e-3, 1e3))], build,
+            lambda v, ch=ch, n=f"{name}.k": {"factor": v[n], "channel": ch}, (),
+            (ctx.units.get(ch, ""),), adds=name))
     return out
