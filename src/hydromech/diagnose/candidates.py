@@ -625,45 +625,58 @@ PLAY_SIDE_MASS = 0.05
 
 @effect("play")
 def play(system: System, ctx: Context) -> list[Candidate]:
-    """Play (backlash) in each connection between a ForceSensor flange and what it pushes,
-    on either side; the gap g [m] from 1e-4 to 0.5 times the displacement scale (from 2 %).
-    An existing Play next to a sensor is refitted instead (complexity 0)."""
+    """Play (backlash) between each ForceSensor flange and the rest of its connection set
+    (what the sensor pushes, on either side): the flange is cut from the set and a tr.Play
+    joins it back; the gap g [m] from 1e-4 to 0.5 times the displacement scale (from 2 %).
+    An existing Play in such a set is refitted instead (complexity 0)."""
     x = displacement_scale(system, ctx)
     lo, hi, x0 = 1e-4 * x, 0.5 * x, 0.02 * x
-    out = []
+    g = _graph(system)
+    out, refitted = [], set()
     for lc in _of_type(system, tr.ForceSensor):
         for side in ("flange_a", "flange_b"):
             own = lc.ports[side]
-            for partner in system.connections_of(own):
-                body = partner.owner
-                if isinstance(body, tr.Play):
-                    g0 = body.params["g"].value
-                    out.append(Candidate(
-                        "play", body.name, f"play (backlash) in '{body.name}': the gap "
-                        f"differs from {g0:g} m",
-                        [FitParam(f"{body.name}.g", min(lo, 0.5 * g0), max(hi, 2 * g0),
-                                  max(g0, lo), limit=(0.0, INF))], None,
-                        lambda v, n=body.name: {"gap": v[f"{n}.g"]},
-                        ("force zero crossing", "velocity reversal"), ("N", "m"),
-                        complexity=0, rough=True))
+            rest = _connection_set(system, own, g) - {own}
+            plays = sorted({c.owner for c in rest if isinstance(c.owner, tr.Play)},
+                           key=lambda o: o.name)
+            for body in plays:
+                if body.name in refitted:
                     continue
-                if isinstance(body, (tr.PositionSensor, tr.VelocitySensor,
-                                     tr.RelativePositionSensor, tr.ForceSensor)):
-                    continue           # a sensor pushes nothing
-                where = f"{own.full_name}--{partner.full_name}"
-                name = f"play_{_slug(lc.name)}_{side[-1]}"
-
-                def build(s, own=own.full_name, partner=partner.full_name, name=name, x0=x0):
-                    s = s.copy()
-                    p = s.insert(tr.Play(name, g=x0), s._resolve(own), s._resolve(partner))
-                    _give_inertia(s, p)
-                    return s
+                refitted.add(body.name)
+                g0 = body.params["g"].value
                 out.append(Candidate(
-                    "play", where, f"play (backlash) between force sensor '{lc.name}' and "
-                    f"'{body.name}'", [FitParam(f"{name}.g", lo, hi, x0, limit=(0.0, INF))],
-                    build, lambda v, n=name: {"gap": v[f"{n}.g"]},
-                    ("force zero crossing", "velocity reversal"), ("N", "m"), adds=name,
-                    rough=True))
+                    "play", body.name, f"play (backlash) in '{body.name}': the gap "
+                    f"differs from {g0:g} m",
+                    [FitParam(f"{body.name}.g", min(lo, 0.5 * g0), max(hi, 2 * g0),
+                              max(g0, lo), limit=(0.0, INF))], None,
+                    lambda v, n=body.name: {"gap": v[f"{n}.g"]},
+                    ("force zero crossing", "velocity reversal"), ("N", "m"),
+                    complexity=0, rough=True))
+            pushed = sorted({c.owner.name for c in rest if not isinstance(
+                c.owner, (tr.PositionSensor, tr.VelocitySensor, tr.RelativePositionSensor))})
+            if plays or not pushed:
+                continue          # a sensor flange touching only other sensors pushes nothing
+            name = f"play_{_slug(own.full_name)}"
+
+            def build(s, own=own.full_name, name=name, x0=x0):
+                s = s.copy()
+                c = s._resolve(own)
+                partners = s.connections_of(c)
+                for other in partners:
+                    s.disconnect(c, other)
+                p = s.add(tr.Play(name, g=x0))
+                s.connect(c, p.flange_a)
+                for other in partners:
+                    s.connect(p.flange_b, other)
+                _give_inertia(s, p)
+                return s
+            out.append(Candidate(
+                "play", own.full_name, f"play (backlash) between force sensor '{lc.name}' "
+                f"and {', '.join(repr(n) for n in pushed)}",
+                [FitParam(f"{name}.g", lo, hi, x0, limit=(0.0, INF))],
+                build, lambda v, n=name: {"gap": v[f"{n}.g"]},
+                ("force zero crossing", "velocity reversal"), ("N", "m"), adds=name,
+                rough=True))
     return out
 
 

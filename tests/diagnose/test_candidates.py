@@ -1,0 +1,243 @@
+"""The candidate library: candidates come from the model's structure and the data's scales
+(no fitting here; a few candidates are built and compiled to show the transformed model is
+valid)."""
+import inspect
+
+import pytest
+
+from hydromech import System
+from hydromech.components import signal as sg
+from hydromech.components import translational as tr
+from hydromech.diagnose import candidates as cd
+from hydromech.diagnose.candidates import EFFECTS, Context, FitParam, candidates_for
+
+
+def ctx_for(system, scale, duration=8.0, dt=1e-3, inputs=()):
+    outs = list(scale)
+    return Context(outs, list(inputs), dict(scale),
+                   {o: system.outputs[o][0].unit for o in outs}, duration, dt)
+
+
+def by_key(cands):
+    return {c.key: c for c in cands}
+
+
+def specimen_rig():
+    """Force source -> mass -> load cell -> spring-damper specimen -> ground."""
+    s = System("specimen")
+    f_in = s.add_input("F_cmd", unit="N")
+    act = s.add(tr.Force("actuator"))
+    m = s.add(tr.Mass("ram", m=20.0))
+    lc = s.add(tr.ForceSensor("loadcell"))
+    spec = s.add(tr.SpringDamper("specimen", c=1e6, d=500.0))
+    ground = s.add(tr.Fixed("ground"))
+    pos = s.add(tr.PositionSensor("lvdt"))
+    s.connect(f_in, act.f)
+    s.connect(act.flange, m.flange, lc.flange_a, pos.flange)
+    s.connect(lc.flange_b, spec.flange_a)
+    s.connect(spec.flange_b, ground.flange)
+    s.add_output("F", lc.y.v, unit="N")
+    s.add_output("x", pos.y.v, unit="m")
+    return s
+
+
+def test_friction_is_offered_on_the_specimen_side_of_a_force_sensor():
+    s = specimen_rig()
+    cands = candidates_for(s, ctx_for(s, {"F": 1e3, "x": 1e-3}, inputs=["F_cmd"]))
+    fr = {c.component: c for c in cands if c.effect == "friction"}
+    assert {"ram", "loadcell.flange_b"} <= set(fr)
+    built = fr["loadcell.flange_b"].build(s)
+    added = built[fr["loadcell.flange_b"].adds]
+    # between the sensor's far side and ground: flange_b on the specimen side, flange_a fixed
+    assert built["loadcell"].flange_b in cd._connection_set(built, added.flange_b)
+    assert any(isinstance(c.owner, tr.Fixed) for c in cd._connection_set(built, added.flange_a))
+    built.compile()
+    # play on either side of the load cell, each a valid model
+    plays = [c for c in cands if c.effect == "play"]
+    assert {c.component for c in plays} == {"loadcell.flange_a", "loadcell.flange_b"}
+    for c in plays:
+        c.build(s).compile()
+
+
+def test_friction_at_a_body_whose_position_is_prescribed():
+    s = System("prescribed")
+    ref = s.add_input("s_ref", unit="m")
+    src = s.add(tr.PositionSource("drive"))
+    lc = s.add(tr.ForceSensor("loadcell"))
+    m = s.add(tr.Mass("sled", m=2.0))
+    s.connect(ref, src.s_ref)
+    s.connect(src.flange, lc.flange_a)
+    s.connect(lc.flange_b, m.flange)
+    s.add_output("F", lc.y.v, unit="N")
+    cands = by_key(candidates_for(s, ctx_for(s, {"F": 50.0}, inputs=["s_ref"])))
+    assert "friction:drive" in cands and "friction:sled" in cands
+    cands["friction:drive"].build(s).compile()
+    # the reference path into the position source gets a dead time and a gain
+    assert "dead_time:s_ref -> drive.s_ref" in cands and "gain:s_ref -> drive.s_ref" in cands
+
+
+def signal_model(duration_tau=1.0):
+    s = System("lag")
+    u = s.add_input("u")
+    tf = s.add(sg.TransferFunction("tf", num=[2.0], den=[duration_tau, 1.0]))
+    s.connect(u, tf.u)
+    s.add_output("y", tf.y.v)
+    return s
+
+
+def test_dead_time_and_gain_on_a_pure_signal_model():
+    s = signal_model()
+    cands = by_key(candidates_for(s, ctx_for(s, {"y": 1.0}, inputs=["u"])))
+    for key in ("dead_time:u -> tf.u", "gain:u -> tf.u", "sensor_offset:y", "sensor_gain:y",
+                "parameter:tf"):
+        assert key in cands, key
+    for key in ("dead_time:u -> tf.u", "gain:u -> tf.u", "parameter:tf", "sensor_gain:y"):
+        cands[key].build(s).compile()
+
+
+def test_transfer_function_and_pid_coefficients_are_parameter_candidates():
+    s = System("loop")
+    u = s.add_input("u", unit="V")
+    pid = s.add(sg.PID("pid", K_p=2.0, K_i=5.0, K_d=0.0, T_f=1e-2))
+    tf = s.add(sg.TransferFunction("plant", num=[3.0, 1.0], den=[1.0, 4.0, 2.0]))
+    s.connect(u, pid.u)
+    s.connect(pid.y, tf.u)
+    s.add_output("y", tf.y.v)
+    cands = by_key(candidates_for(s, ctx_for(s, {"y": 1.0}, inputs=["u"])))
+    for name in ("pid.K_p", "pid.K_i", "pid.T_f"):
+        assert f"parameter:{name}" in cands
+    assert "parameter:pid.K_d" not in cands          # zero: a choice of structure, skipped
+    tfc = cands["parameter:plant"]
+    assert {p.name for p in tfc.params} == {"plant.a_1", "plant.a_2", "plant.b_1", "plant.b_2"}
+    twin = tfc.build(s)
+    assert isinstance(twin["plant"], cd.FittableTransferFunction)
+    assert twin["plant"].params["a_1"].value == pytest.approx(4.0)
+    twin.compile()
+    # once fittable, each coefficient is an ordinary uncertain parameter
+    again = by_key(candidates_for(twin, ctx_for(twin, {"y": 1.0}, inputs=["u"])))
+    assert "parameter:plant.a_2" in again and "parameter:plant" not in again
+    # a PID feeding a plant TF: the delay goes into the dynamic blocks' inputs
+    assert "dead_time:u -> pid.u" in cands and "dead_time:pid.y -> plant.u" in cands
+
+
+def test_dead_time_bound_grows_with_the_record():
+    s = signal_model(duration_tau=1.0)
+    upper = []
+    for duration in (1.0, 10.0):
+        c = by_key(candidates_for(s, ctx_for(s, {"y": 1.0}, duration, inputs=["u"])))
+        p = c["dead_time:u -> tf.u"].params[0]
+        assert p.limit == (0.0, duration / 2)
+        assert p.lower < p.initial < p.upper
+        upper.append(p.upper)
+    assert upper[1] > 5 * upper[0]
+    # and it follows the fit grid's interval from below
+    c = by_key(candidates_for(s, ctx_for(s, {"y": 1.0}, 10.0, dt=1e-4, inputs=["u"])))
+    assert c["dead_time:u -> tf.u"].params[0].lower == pytest.approx(1e-5)
+
+
+def test_friction_range_follows_the_recorded_force_scale():
+    s = specimen_rig()
+    ranges = []
+    for F in (1e2, 1e4):
+        c = by_key(candidates_for(s, ctx_for(s, {"F": F, "x": 1e-3}, inputs=["F_cmd"])))
+        p = c["friction:ram"].params[0]
+        assert p.limit[0] == 0.0 and p.limit[1] == float("inf")
+        ranges.append((p.lower, p.upper, p.initial))
+    for a, b in zip(*ranges):
+        assert b == pytest.approx(100 * a)
+
+
+def test_force_scale_from_the_model_when_no_force_is_recorded():
+    """The EMPS has no force channel: the controller output times the drive gain."""
+    import emps_model
+    s = emps_model.build()
+    ctx = ctx_for(s, {"qm": 0.1, "vir": 2.0}, 24.0, inputs=["qg"])
+    assert cd.force_scale(s, ctx) == pytest.approx(2.0 * emps_model.GTAU)
+
+
+def test_no_candidate_for_a_rigidly_fixed_connection_set():
+    s = System("fixed")
+    f_in = s.add_input("F_cmd", unit="N")
+    act = s.add(tr.Force("actuator"))
+    m = s.add(tr.Mass("mass", m=1.0))
+    k = s.add(tr.Spring("spring", c=1e4))
+    lc = s.add(tr.ForceSensor("loadcell"))       # mounted on the ground through its flange_b
+    ground = s.add(tr.Fixed("ground"))
+    s.connect(f_in, act.f)
+    s.connect(act.flange, m.flange, k.flange_a)
+    s.connect(k.flange_b, lc.flange_a)
+    s.connect(lc.flange_b, ground.flange)
+    s.add_output("F", lc.y.v, unit="N")
+    cands = candidates_for(s, ctx_for(s, {"F": 10.0}, inputs=["F_cmd"]))
+    places = {c.component for c in cands if c.effect.startswith("friction")}
+    assert places == {"mass"}
+    assert [p.name for p in cd.mechanical_places(s)] == ["mass"]
+
+
+def test_no_example_specific_names_in_the_library():
+    src = inspect.getsource(cd)
+    for name in ("F_loadcell", "lumped_mass", "RealExpression", "x_piston", "demo_rig",
+                 "loadcell", "beam"):
+        assert name not in src, name
+
+
+def test_a_user_effect_is_one_decorated_function():
+    @cd.effect("my_effect")
+    def my_effect(system, ctx):
+        return [cd.Candidate("my_effect", "here", "a test effect", [], None, lambda v: {})]
+    try:
+        assert "my_effect" in EFFECTS and EFFECTS[-1] == "my_effect"
+        s = signal_model()
+        assert "my_effect:here" in by_key(candidates_for(s, ctx_for(s, {"y": 1.0})))
+    finally:
+        cd._MAKERS[:] = [m for m in cd._MAKERS if m[1] is not my_effect]
+        cd._NAMES.remove("my_effect")
+    assert EFFECTS[0] == "none" and tuple(EFFECTS[:4]) == ("none", "play", "friction",
+                                                          "friction_asymmetric")
+
+
+def test_fit_param_limit_and_coordinates():
+    p = FitParam("a.b", 1e-3, 10.0, 0.5, limit=(0.0, float("inf")))
+    assert p.from_unit(p.to_unit(0.7)) == pytest.approx(0.7)
+    q = FitParam("a.c", -2.0, 2.0, 0.0, log=False)
+    assert q.limit is None and q.from_unit(q.to_unit(1.5)) == pytest.approx(1.5)
+
+
+def test_parameter_ranges_are_clipped_to_declared_limits():
+    s = System("clip")
+    u = s.add_input("u")
+    d = s.add(sg.TransportDelay("delay", T=1e-3))
+    s.connect(u, d.u)
+    s.add_output("y", d.y.v)
+    c = by_key(candidates_for(s, ctx_for(s, {"y": 1.0}, inputs=["u"])))["parameter:delay.T"]
+    p = c.params[0]
+    assert (p.lower, p.upper) == pytest.approx((2e-4, 5e-3)) and p.limit == (0.0, float("inf"))
+
+
+def test_legacy_call_still_works():
+    s = signal_model()
+    assert {c.key for c in candidates_for(s, ["y"], {"y": 1.0})} >= {"sensor_offset:y",
+                                                                    "parameter:tf"}
+
+
+@pytest.mark.parametrize("model", ["demo_rig", "emps"])
+def test_every_built_candidate_compiles(model):
+    if model == "demo_rig":
+        from demo_rig import build_rig
+        s = build_rig("updated", friction=False)
+        scale = {"x_piston": 5e-3, "F_loadcell": 3e3, "p_A": 2e6, "p_B": 2e6}
+        inputs = ["reference"]
+    else:
+        import emps_model
+        s = emps_model.build()
+        scale, inputs = {"qm": 0.1, "vir": 2.0}, ["qg"]
+    cands = candidates_for(s, ctx_for(s, scale, inputs=inputs))
+    effects = {c.effect for c in cands}
+    assert {"friction", "dead_time", "gain", "sensor_offset", "parameter"} <= effects
+    assert all(c.effect in EFFECTS for c in cands)
+    assert len({c.key for c in cands}) == len(cands)
+    for c in cands:
+        for p in c.params:
+            assert p.lower < p.upper and p.lower <= p.initial <= p.upper, (c.key, p)
+        if c.build is not None:
+            c.build(s).compile()
