@@ -22,8 +22,9 @@ The library is a registry: a maker ``maker(system, ctx) -> list[Candidate]`` dec
 Effects and where they are placed (see each maker's docstring):
 
 =====================  ========================================================================
-play                   a tr.Play in each connection between a ForceSensor flange and what it
-                       pushes (either side); an existing Play: its gap refitted
+play                   a tr.Play between each ForceSensor flange and the rest of its
+                       connection set (either side; a Mass is given to a side left without
+                       inertia, see PLAY_SIDE_MASS); an existing Play: its gap refitted
 friction               Coulomb + viscous friction to ground at every mechanical place (a
                        connection set with a body, a drive, or a ForceSensor flange, not
                        rigidly fixed); an existing Stribeck friction there: refitted
@@ -387,11 +388,6 @@ def _connection_set(system, connector, g=None):
 
 def _slug(text: str) -> str:
     return "".join(ch if ch.isalnum() else "_" for ch in text).strip("_")
-
-
-def _value(system, full):
-    comp, _, p = full.partition(".")
-    return system[comp].params[p].value
 
 
 def _apparent_mass(structure: st.ModalStructure, flange) -> float:
