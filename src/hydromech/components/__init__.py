@@ -1,4 +1,4 @@
-"""Component library: hydraulic, translational, structure and signal components."""
-from . import hydraulic, signal, structure, translational
+"""Component library: hydraulic, translational, rotational, structure and signal components."""
+from . import hydraulic, rotational, signal, structure, translational
 
-__all__ = ["hydraulic", "signal", "structure", "translational"]
+__all__ = ["hydraulic", "rotational", "signal", "structure", "translational"]

@@ -1,10 +1,11 @@
 """Model objects: variables, connectors, components and systems."""
 from .component import Component
-from .connectors import Connector, Flange, HydraulicPort, RealInput, RealOutput
+from .connectors import (Connector, Flange, HydraulicPort, RealInput, RealOutput,
+                         RotationalFlange)
 from .errors import BuildError, HydromechError, ModelError, SimulationError
 from .system import System
 from .variables import Param, der, time
 
 __all__ = ["Component", "Connector", "Flange", "HydraulicPort", "RealInput", "RealOutput",
-           "BuildError", "HydromechError", "ModelError", "SimulationError", "System", "Param",
-           "der", "time"]
+           "RotationalFlange", "BuildError", "HydromechError", "ModelError", "SimulationError",
+           "System", "Param", "der", "time"]

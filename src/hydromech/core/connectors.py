@@ -50,6 +50,14 @@ class Flange(Connector):
     through = (("f", "N", "force into the component", 1e3),)
 
 
+class RotationalFlange(Connector):
+    """Rotational flange: angle phi [rad] (across), torque tau [N m] into the component
+    (through), as in Modelica.Mechanics.Rotational."""
+    domain = "rotational"
+    across = (("phi", "rad", "angle", 1.0),)
+    through = (("tau", "N m", "torque into the component", 1.0),)
+
+
 class HydraulicPort(Connector):
     """Hydraulic port: gauge pressure p [Pa] (across), volume flow q [m3/s] into the component."""
     domain = "hydraulic"
