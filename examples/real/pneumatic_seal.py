@@ -40,12 +40,15 @@ DATA = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", ".."
 INPUTS, OUTPUTS = ["x_rod", "p_chamber"], ["F_sensor"]
 
 
-def build(bar=3, m_rod=0.05, A=AREA, f_crit=20.0) -> System:
+def build(bar=3, m_rod=0.05, A=AREA, f_crit=20.0, x0=0.0) -> System:
     """Rod driven to the recorded position, chamber pressure on the piston, no seal friction.
 
     bar: which recording (1, 3, 5, 7; only names the model); m_rod [kg] moving mass of rod and
-    piston (a guess: 3D-printed parts, its inertia force is below 0.01 N here); A [m2] piston
-    area; f_crit [Hz] cut-off of the position filter (the laser is sampled at 100 Hz).
+    piston (a guess: 3D-printed parts; its inertia force, mostly laser noise through
+    the position filter, stays below 0.2 N); A [m2] piston
+    area; f_crit [Hz] cut-off of the position filter (the laser is sampled at 100 Hz);
+    x0 [m] start position of the rod (give the recording's first x_rod, else the filter's
+    catch-up from 0 shows as an inertia force spike m s'' at the start).
     Inputs x_rod [m], p_chamber [Pa]; output F_sensor [N]."""
     s = System(f"pneumatic_seal_{int(bar)}bar",
                f"25 mm O-ring pneumatic cylinder at {bar} bar, rod driven by position, "
@@ -54,6 +57,7 @@ def build(bar=3, m_rod=0.05, A=AREA, f_crit=20.0) -> System:
     p = s.add_input("p_chamber", unit="Pa", description="chamber gauge pressure",
                     start=bar * 1e5, nominal=1e5)
     drive = s.add(tr.PositionSource("drive", f_crit=f_crit))
+    drive.set_start("s", x0)
     sensor = s.add(tr.ForceSensor("load_cell"))
     rod = s.add(tr.Mass("rod", m=m_rod))
     piston = s.add(tr.Force("piston"))
