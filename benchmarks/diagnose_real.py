@@ -1,7 +1,8 @@
 """The diagnosis on the REAL recordings of ../shared/data/real: each model of examples/real
 (what a user writes from SOURCE.md's physics, the documented effect left out) is diagnosed
 against its recording.  One table: dataset, documented effect, top answer, fitted vs published
-value (within 25 %?), the report's verdict, NRMSE before -> after per channel, wall time.
+value (within 25 %?; from the first
+accepted effect that has such a parameter), the report's verdict, NRMSE before -> after per channel, wall time.
 A failing diagnosis is a row too (its error in the answer column): the table shows what the
 engine does on data nobody here simulated, whether right or wrong.
 
@@ -88,12 +89,13 @@ def cases(quick):
 
 def _lookup(params, fragments):
     """The value of the first parameter whose name (lower case) equals, then contains, one of
-    ``fragments``."""
+    ``fragments`` (containment only for fragments of 3 or more letters: 'f' is no match for
+    'f_scale')."""
     low = {k.lower(): v for k, v in params.items()}
     for frag in fragments:
         if frag in low:
             return low[frag]
-    for frag in fragments:
+    for frag in (f for f in fragments if len(f) >= 3):
         for k, v in low.items():
             if frag in k:
                 return v
@@ -116,11 +118,13 @@ def run(case, work, processes):
         traceback.print_exc(file=sys.stderr)
         return row
     row["elapsed"] = f"{time.perf_counter() - t0:.0f}"
-    top = d.missing[0] if d.missing else None
-    row["answer"] = f"{top.effect} at {top.component}" if top else "none"
+    row["answer"] = "; ".join(f"{i}. {m.effect} at {m.component}"
+                              for i, m in enumerate(d.missing, 1)) or "none"
     fits, oks = [], []
     for label, ref, frags in case["published"]:
-        got = _lookup(top.parameters, frags) if top else None
+        # the first accepted effect that carries such a parameter (the top one if it does)
+        got = next((v for m in d.missing if (v := _lookup(m.parameters, frags)) is not None),
+                   None)
         if got is None:
             fits.append(f"{label} - / {ref:.4g}")
             continue
@@ -137,7 +141,7 @@ def run(case, work, processes):
     return row
 
 
-COLUMNS = [("dataset", "dataset"), ("effect", "documented effect"), ("answer", "top answer"),
+COLUMNS = [("dataset", "dataset"), ("effect", "documented effect"), ("answer", "answer (ranked)"),
            ("fitted", "fitted / published"), ("within", "within 25 %"),
            ("verdict", "verdict"), ("nrmse", "NRMSE before -> after"), ("elapsed", "s")]
 
