@@ -48,8 +48,8 @@ CHANNELS = ("reference", "u_valve", "x_spool", "x_piston", "F_loadcell", "p_A", 
 
 class RealExpression(Component):
     """Signal source y = expr, an expression of other model variables (Modelica's
-    RealExpression).  Used here to form the load-cell force when the rod mass is lumped
-    into the structure.  Ports: y"""
+    RealExpression).  examples/multi_actuator_rig.py forms its load-cell forces with it (the
+    rod masses lumped into the structure).  Ports: y"""
 
     def __init__(self, name, expr, unit=""):
         self._expr, self._unit = expr, unit
@@ -123,13 +123,15 @@ def build_rig(params: str | dict = "updated", *, interface: str = "rigid", frict
     beam_args = dict(L=p["L"], E_b=p["E_b"], I=p["I"], rho_b=p["rho_b"], A_b=p["A_b"],
                      n_el=int(p["n_el"]), n_modes=int(p["n_modes"]), zeta=p["zeta_b"])
     if interface == "rigid":
-        beam = s.add(st.EulerBernoulliBeam("beam", m_tip=p["m_act"] + p["m_tip"], **beam_args))
+        # RIG_SPEC lumps m_act on the tip before the modal analysis; the rod stays a body of
+        # its own on the actuator side of the load cell, which then reads the force on the
+        # structure alone (the beam's m_basis takes the rod's inertia out of the tip force)
+        rod = s.add(tr.Mass("rod", m=p["m_act"]))
+        beam = s.add(st.EulerBernoulliBeam("beam", m_tip=p["m_tip"], m_basis=p["m_act"],
+                                           **beam_args))
+        s.connect(cyl.flange, rod.flange)
         s.connect(loadcell.flange_b, beam.tip)
-        # the force the rod puts on the structure excludes the rod's own inertia
-        phi = beam.Phi[beam.tip_dof]
-        a_tip = sum(float(phi[r]) * s_der(beam.deta[r]) for r in range(beam.n_modes))
-        F_lc = s.add(RealExpression("F_lc", loadcell.y.v - p["m_act"] * a_tip, "N"))
-        force_signal = F_lc.y
+        force_signal = loadcell.y
     else:
         rod = s.add(tr.Mass("rod", m=p["m_act"]))
         play = s.add(tr.Play("play", g=p["g"], K=p["K_is"], D=p["D_is"]))

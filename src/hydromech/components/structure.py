@@ -119,6 +119,16 @@ class ModalStructure(Component):
     the structure through it.  The build-time constants are kept as ``omega`` [rad/s],
     ``Phi`` (all DOFs x n_modes) and ``attachments``.
 
+    ``basis_masses={port: m_b}`` [kg]: masses that M already holds at those attachments (so
+    the modes are those of the structure *with* the bodies attached there, as RIG_SPEC lumps
+    the actuator's moving mass before the modal analysis) but whose inertia another component
+    carries (a Mass on the other side of a load cell).  The structure then takes the force of
+    the structure alone: F_a + m_b a_a enters the modal equations, a_a = sum_r phi_r(a)
+    eta_r''.  Solved at build time, this is eta'' = T rhs with the constant matrix
+    T = I + Phi_a^T m (I - Phi_a Phi_a^T m)^-1 Phi_a (T = I without basis masses), so the
+    equations stay explicit.  A body connected with its own Mass then reproduces the lumped
+    model exactly, and a joint inserted between them (play) leaves the structure as it is.
+
     Parameters:
         zeta [-]        modal damping ratio of every mode (>= 0); with ``per_mode_zeta=True``
                         it is replaced by zeta_1 ... zeta_n, one per mode (each defaults to
@@ -132,7 +142,8 @@ class ModalStructure(Component):
     f_scale = Param(1.0, "", "factor on every modal frequency", min=0.0, min_inclusive=False,
                     fit=(0.6, 1.6))
 
-    def __init__(self, name, M, K, attachments, n_modes, per_mode_zeta=False, **params):
+    def __init__(self, name, M, K, attachments, n_modes, per_mode_zeta=False,
+                 basis_masses=None, **params):
         self.omega, Phi = modal_truncation(M, K, n_modes, name)
         n = Phi.shape[0]
         if isinstance(attachments, Mapping):
@@ -150,6 +161,18 @@ class ModalStructure(Component):
         signs = np.where(Phi[first] < 0, -1.0, 1.0)
         self.Phi = Phi * signs
         self.n_modes = int(n_modes)
+        self.basis_masses = {}
+        for port_name, m_b in dict(basis_masses or {}).items():
+            if port_name not in self.attachments:
+                raise ModelError(f"structure '{name}': basis mass at {port_name!r}, which is "
+                                 f"not an attachment ({', '.join(self.attachments)})")
+            if not (np.isfinite(m_b) and 0 <= m_b < M[self.attachments[port_name],
+                                                         self.attachments[port_name]]):
+                raise ModelError(f"structure '{name}': basis mass {m_b!r} kg at {port_name} "
+                                 "must be >= 0 and less than the mass M holds at that DOF")
+            if m_b > 0:
+                self.basis_masses[port_name] = float(m_b)
+        self.T = self._basis_transform()
         self._per_mode = bool(per_mode_zeta)
         self._zeta_values = {}
         if self._per_mode:
@@ -157,6 +180,17 @@ class ModalStructure(Component):
                 if f"zeta_{r}" in params:
                     self._zeta_values[r] = params.pop(f"zeta_{r}")
         super().__init__(name, **params)
+
+    def _basis_transform(self) -> np.ndarray:
+        """T of the class docstring (identity without basis masses)."""
+        n = self.n_modes
+        if not self.basis_masses:
+            return np.eye(n)
+        ports = list(self.basis_masses)
+        Pa = np.array([self.Phi[self.attachments[k], :n] for k in ports])   # n_att x n_modes
+        m = np.diag([self.basis_masses[k] for k in ports])
+        G = np.linalg.solve(np.eye(len(ports)) - Pa @ Pa.T @ m, Pa)
+        return np.eye(n) + Pa.T @ m @ G
 
     @property
     def frequencies(self) -> np.ndarray:
@@ -197,13 +231,17 @@ class ModalStructure(Component):
             a = self.attachments[k]
             eqs.append(Eq(flange.s, Add(*[float(self.Phi[a, r]) * self.eta[r]
                                           for r in range(self.n_modes)])))
+        rhs = []
         for r in range(self.n_modes):
             w = self.f_scale * float(self.omega[r])
             force = Add(*[float(self.Phi[self.attachments[k], r]) * flange.f
                           for k, flange in self.flanges.items()])
-            eqs += [Eq(self.der(self.eta[r]), self.deta[r]),
-                    Eq(self.der(self.deta[r]),
-                       force - 2 * self.zetas[r] * w * self.deta[r] - w**2 * self.eta[r])]
+            rhs.append(force - 2 * self.zetas[r] * w * self.deta[r] - w**2 * self.eta[r])
+        for r in range(self.n_modes):
+            acc = (rhs[r] if not self.basis_masses else
+                   Add(*[float(self.T[r, c]) * rhs[c] for c in range(self.n_modes)
+                         if self.T[r, c] != 0.0]))
+            eqs += [Eq(self.der(self.eta[r]), self.deta[r]), Eq(self.der(self.deta[r]), acc)]
         return eqs
 
 
@@ -216,7 +254,9 @@ class EulerBernoulliBeam(ModalStructure):
         L [m] length, E_b [Pa] Young's modulus, I [m4] second moment of area,
         rho_b [kg/m3] density, A_b [m2] cross-section, n_el elements, n_modes modes kept,
         m_tip [kg] mass lumped on the tip translation (an interface structure, or the actuator's
-        moving mass for a rigid interface)
+        moving mass for a rigid interface), m_basis [kg] a body attached at the tip that the
+        modal analysis includes but whose own Mass carries its inertia (``basis_masses`` of
+        ModalStructure: the rigid interface of RIG_SPEC with the rod as its own body)
 
     Defaults are the thesis' nominal beam (L = 3.0 m, 60 elements, 4 modes).  The FE matrices
     are kept as ``M``, ``K`` (root DOFs removed; the tip translation is DOF ``tip_dof``).
@@ -232,12 +272,15 @@ class EulerBernoulliBeam(ModalStructure):
     """
 
     def __init__(self, name, L=3.0, E_b=210e9, I=2.8658e-6, rho_b=7456.14, A_b=0.0019,
-                 n_el=60, n_modes=4, m_tip=0.0, per_mode_zeta=False, **params):
-        self.M, self.K = cantilever_beam_matrices(L, E_b, I, rho_b, A_b, n_el, m_tip)
+                 n_el=60, n_modes=4, m_tip=0.0, per_mode_zeta=False, m_basis=0.0, **params):
+        if not (np.isfinite(m_basis) and m_basis >= 0):
+            raise ModelError(f"beam '{name}': m_basis = {m_basis!r} kg must be >= 0")
+        self.M, self.K = cantilever_beam_matrices(L, E_b, I, rho_b, A_b, n_el, m_tip + m_basis)
         self.tip_dof = self.M.shape[0] - 2
-        self.geometry = dict(L=L, E_b=E_b, I=I, rho_b=rho_b, A_b=A_b, n_el=n_el, m_tip=m_tip)
+        self.geometry = dict(L=L, E_b=E_b, I=I, rho_b=rho_b, A_b=A_b, n_el=n_el, m_tip=m_tip,
+                             m_basis=m_basis)
         super().__init__(name, self.M, self.K, {"tip": self.tip_dof}, n_modes,
-                         per_mode_zeta=per_mode_zeta, **params)
+                         per_mode_zeta=per_mode_zeta, basis_masses={"tip": m_basis}, **params)
 
     def static_tip_stiffness(self) -> float:
         """Force per tip deflection [N/m] of the full FE model under a static tip force."""
