@@ -30,9 +30,34 @@ def load_model(path: str, **kwargs):
     for name in ("build_rig", "build"):
         fn = getattr(mod, name, None)
         if callable(fn):
-            accepted = inspect.signature(fn).parameters
-            return fn(**{k: v for k, v in kwargs.items() if k in accepted})
+            sig = inspect.signature(fn).parameters
+            takes_any = any(p.kind is p.VAR_KEYWORD for p in sig.values())
+            unknown = [k for k in kwargs if k not in sig and not takes_any]
+            if unknown:
+                raise HydromechError(f"{path}: {name}() has no argument(s) "
+                                     f"{', '.join(unknown)}; it takes "
+                                     f"{', '.join(sig) or 'none'}")
+            return fn(**kwargs)
     raise HydromechError(f"{path} defines neither build_rig() nor build() returning a System")
+
+
+def _settings(pairs) -> dict:
+    """{name: value} from repeated ``--set NAME=VALUE`` (numbers, true/false, or text)."""
+    out = {}
+    for item in pairs or ():
+        name, sep, text = item.partition("=")
+        name = name.strip()
+        if not sep or not name.isidentifier():
+            raise HydromechError(f"--set {item!r}: write NAME=VALUE, e.g. --set friction=false")
+        low = text.strip().lower()
+        if low in ("true", "false"):
+            out[name] = low == "true"
+            continue
+        try:
+            out[name] = int(text) if low.lstrip("+-").isdigit() else float(text)
+        except ValueError:
+            out[name] = text
+    return out
 
 
 def _split(s):
@@ -40,22 +65,28 @@ def _split(s):
 
 
 def cmd_diagnose(args) -> int:
+    import shutil
+
     from .diagnose import diagnose, write_report
-    system = load_model(args.model)
+    system = load_model(args.model, **_settings(args.set))
     diag = diagnose(system, args.recording, inputs=_split(args.inputs),
                     outputs=_split(args.outputs),
                     candidates=_split(args.candidates) or None, max_effects=args.max_effects,
                     workdir=os.path.join(args.report, "fmus"), processes=args.processes)
     print(diag.summary())
+    if diag.improved_fmu:        # the improved model, with the model's own inputs
+        fmu = os.path.join(args.report, os.path.basename(diag.improved_fmu))
+        shutil.copyfile(diag.improved_fmu, fmu)
+        diag.improved_fmu = fmu
     paths = write_report(diag, args.report)
-    fmu = os.path.join(args.report, f"{diag.improved_system.name}_improved.fmu")
-    diag.improved_system.export_fmu(fmu, overwrite=True)
-    print(f"report: {paths['json']}, {paths['html']}; improved model: {fmu}")
+    print(f"verdict: {diag.verdict}; report: {paths['json']}, {paths['html']}"
+          + (f"; improved model: {diag.improved_fmu}" if diag.improved_fmu else
+             "; nothing was added, so there is no improved model"))
     return 0
 
 
 def cmd_export(args) -> int:
-    system = load_model(args.model)
+    system = load_model(args.model, **_settings(args.set))
     path = system.export_fmu(args.out, overwrite=args.overwrite)
     print(f"wrote {path}")
     return 0
@@ -72,13 +103,20 @@ def main(argv=None) -> int:
     d.add_argument("--outputs", required=True, help="recorded channels compared with outputs")
     d.add_argument("--report", default="diagnosis", help="directory for report.json/.html")
     d.add_argument("--candidates", default="", help="effects to consider (default: all)")
-    d.add_argument("--max-effects", type=int, default=3)
-    d.add_argument("--processes", type=int, default=None)
+    d.add_argument("--max-effects", type=int, default=3,
+                   help="most effects added, one per search round (default 3)")
+    d.add_argument("--processes", type=int, default=None,
+                   help="worker processes for screening and fits (default: all cores)")
+    d.add_argument("--set", action="append", metavar="NAME=VALUE",
+                   help="argument passed to build()/build_rig() (repeatable), e.g. "
+                        "--set friction=false --set params=updated")
     d.set_defaults(func=cmd_diagnose)
     e = sub.add_parser("export", help="export MODEL.py's system as an FMU")
-    e.add_argument("model")
-    e.add_argument("out")
-    e.add_argument("--overwrite", action="store_true")
+    e.add_argument("model", help="MODEL.py with build_rig() or build() returning a System")
+    e.add_argument("out", help="the FMU file to write")
+    e.add_argument("--overwrite", action="store_true", help="replace an existing OUT")
+    e.add_argument("--set", action="append", metavar="NAME=VALUE",
+                   help="argument passed to build()/build_rig() (repeatable)")
     e.set_defaults(func=cmd_export)
     args = ap.parse_args(argv)
     try:

@@ -145,6 +145,7 @@ class ModalStructure(Component):
     def __init__(self, name, M, K, attachments, n_modes, per_mode_zeta=False,
                  basis_masses=None, **params):
         self.omega, Phi = modal_truncation(M, K, n_modes, name)
+        self._M, self._K = M, K
         n = Phi.shape[0]
         if isinstance(attachments, Mapping):
             att = dict(attachments)
@@ -180,6 +181,18 @@ class ModalStructure(Component):
                 if f"zeta_{r}" in params:
                     self._zeta_values[r] = params.pop(f"zeta_{r}")
         super().__init__(name, **params)
+
+    def detached(self, port: str) -> "ModalStructure":
+        """The same structure without the basis mass at ``port``: its modes recomputed from M
+        less that mass (a joint now separates the body the basis held), parameters kept."""
+        m_b = self.basis_masses.get(port, 0.0)
+        M = np.array(self._M, dtype=float)
+        dof = self.attachments[port]
+        M[dof, dof] -= m_b
+        rest = {k: v for k, v in self.basis_masses.items() if k != port}
+        values = {k: p.value for k, p in self.params.items()}
+        return ModalStructure(self.name, M, self._K, dict(self.attachments), self.n_modes,
+                              per_mode_zeta=self._per_mode, basis_masses=rest, **values)
 
     def _basis_transform(self) -> np.ndarray:
         """T of the class docstring (identity without basis masses)."""
@@ -281,6 +294,14 @@ class EulerBernoulliBeam(ModalStructure):
                              m_basis=m_basis)
         super().__init__(name, self.M, self.K, {"tip": self.tip_dof}, n_modes,
                          per_mode_zeta=per_mode_zeta, basis_masses={"tip": m_basis}, **params)
+
+    def detached(self, port: str = "tip") -> "EulerBernoulliBeam":
+        """The beam without its basis mass (see ModalStructure.detached)."""
+        g = dict(self.geometry)
+        g["m_basis"] = 0.0
+        values = {k: p.value for k, p in self.params.items()}
+        return EulerBernoulliBeam(self.name, n_modes=self.n_modes, per_mode_zeta=self._per_mode,
+                                  **g, **values)
 
     def static_tip_stiffness(self) -> float:
         """Force per tip deflection [N/m] of the full FE model under a static tip force."""

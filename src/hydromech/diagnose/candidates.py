@@ -668,6 +668,7 @@ def play(system: System, ctx: Context) -> list[Candidate]:
                 for other in partners:
                     s.connect(p.flange_b, other)
                 _give_inertia(s, p)
+                _detach_bases(s)
                 return s
             out.append(Candidate(
                 "play", own.full_name, f"play (backlash) between force sensor '{lc.name}' "
@@ -677,6 +678,22 @@ def play(system: System, ctx: Context) -> list[Candidate]:
                 ("force zero crossing", "velocity reversal"), ("N", "m"), adds=name,
                 rough=True))
     return out
+
+
+def _detach_bases(s: System) -> None:
+    """A structure whose modes were computed with a body lumped at a flange (its declared
+    ``basis_masses``) keeps that basis only while the body is rigidly attached there: when the
+    flange's rigid group no longer holds that much inertia besides the structure (a joint was
+    inserted), the structure is replaced by its ``detached`` self (modes without the body)."""
+    for comp in list(s.components.values()):
+        if not isinstance(comp, st.ModalStructure) or not comp.basis_masses:
+            continue
+        g = _graph(s)
+        for port, m_b in list(comp.basis_masses.items()):
+            group = _rigid_group(s, comp.ports[port], g)
+            held = sum(_inertia(c) for c in group if c.owner is not comp)
+            if held < 0.999 * m_b:
+                s.replace(comp.name, s[comp.name].detached(port))
 
 
 def _give_inertia(s: System, play_elem) -> None:

@@ -73,6 +73,7 @@ class Effect:
     reason: str = ""                    # why it was rejected ('' when accepted)
     #: whole-record NRMSE per channel before / after this effect, in the fit band
     whole_record: dict = field(default_factory=dict)
+    added: str = ""                     # name of the component it added to the model
 
     def brief(self) -> dict:
         return {"effect": self.effect, "component": self.component,
@@ -724,9 +725,11 @@ def diagnose(system: System, recording, inputs=(), outputs=(), candidates=None, 
             if new is None:
                 break
             tried.add(f"{effect.effect}:{effect.component}")
+            # a refit of an effect added before (its own component refitted): one effect
             same = [a for a in accepted if a.effect == effect.effect
-                    and a.component == effect.component]
-            if same:            # a refit of an effect added before: one effect, better values
+                    and effect.component in (a.component, a.added)]
+            if same:
+                same[0].at_bound = effect.at_bound
                 same[0].parameters, same[0].uncertainty = effect.parameters, effect.uncertainty
                 same[0].fmu_parameters = {**same[0].fmu_parameters, **effect.fmu_parameters}
                 same[0].whole_record = effect.whole_record
@@ -811,7 +814,8 @@ def _effect(c: Candidate, r: fitting.FitResult, round_: int = 0, reason: str = "
                 var += (dv - v) ** 2
         unc[k] = float(np.sqrt(var))
     return Effect(c.effect, c.component, c.description, params, unc, r.values, r.nrmse_valid,
-                  r.sse_valid, at_bound=list(r.at_bound), round=round_, reason=reason)
+                  r.sse_valid, at_bound=list(r.at_bound), round=round_, reason=reason,
+                  added=c.adds)
 
 
 def _bake(system: System, values: dict) -> System:

@@ -198,8 +198,10 @@ def screen(problem: Problem, cand: Candidate) -> tuple[float, np.ndarray]:
     return best
 
 
-def fit(problem: Problem, cand: Candidate, x0=None, max_nfev: int = 30) -> FitResult:
-    """Least-squares fit of ``cand``'s parameters on the training data."""
+def fit(problem: Problem, cand: Candidate, x0=None, max_nfev: int = 30,
+        diff_step: float = 1e-2) -> FitResult:
+    """Least-squares fit of ``cand``'s parameters on the training data; diff_step: the
+    finite-difference step in the optimiser's coordinates."""
     if x0 is None:
         x0 = np.array([p.to_unit(p.initial) for p in cand.params])
     lo = np.array([p.to_unit(p.lower) for p in cand.params])
@@ -220,7 +222,7 @@ def fit(problem: Problem, cand: Candidate, x0=None, max_nfev: int = 30) -> FitRe
     try:
         # steps of 1 % in the optimiser's coordinates: an adaptive solver with events makes
         # the residual rough on finer scales
-        res = least_squares(residual, x0, bounds=(lo, hi), x_scale=1.0, diff_step=1e-2,
+        res = least_squares(residual, x0, bounds=(lo, hi), x_scale=1.0, diff_step=diff_step,
                             max_nfev=max_nfev, method="trf")
     except Exception as exc:     # a model that cannot even be evaluated at the start
         return FitResult(cand.key, {}, float("inf"), float("inf"), {}, ok=False,
@@ -277,12 +279,46 @@ def _widened(p, side: str):
     return replace(p, lower=new) if new < p.lower - 1e-12 * abs(p.lower) else None
 
 
+def _rescan(problem: Problem, cand, r: FitResult, max_nfev: int) -> FitResult:
+    """A rough residual (impacts: play) has local minima a gradient fit stops in, down to
+    fractions of a per cent of the parameter: scan the principal parameter around the fit,
+    coarse to fine (half-widths of 30 %, 3 % and 0.3 %, 13 points each, each scan centred on
+    the best point so far), then refit from the best point when it beats the fit."""
+    p0 = cand.params[0]
+    x = np.array([p.to_unit(r.values[p.name]) for p in cand.params])
+    lo, hi = p0.to_unit(p0.lower), p0.to_unit(p0.upper)
+    stop = problem.grid[problem.train][-1]
+    best, best_x = r.sse_train, x
+    for width in (0.3, 0.03, 0.003):
+        half = width if p0.log else width * (hi - lo)
+        centre = best_x.copy()
+        for d in np.linspace(-half, half, 13):
+            xi = centre.copy()
+            xi[0] = np.clip(centre[0] + d, lo, hi)
+            s = sse(problem, simulate(problem, _values(cand, xi), stop), problem.train)
+            if s < best:
+                best, best_x = s, xi
+    if best_x is x:
+        return r
+    again = fit(problem, cand, best_x, max_nfev, diff_step=1e-3)
+    if again.ok and again.sse_train < best:
+        return again
+    # the scan's point itself: evaluated like a fit, with the fit's covariance
+    values = _values(cand, best_x)
+    full = simulate(problem, values)
+    return FitResult(r.key, values, best, sse(problem, full, problem.valid),
+                     nrmse_by_channel(problem, full, problem.valid), r.std, r.nfev + 39,
+                     "coarse-to-fine scan of a rough residual", ok=bool(np.isfinite(best)))
+
+
 def fit_within_limits(problem: Problem, cand, x0=None, max_nfev: int = 30) -> FitResult:
     """:func:`fit`, repeated with a bound moved out (up to WIDENINGS times, never past the
     parameter's physical limit) wherever the fit ended on it: a range set from the problem's
     scales is a first guess, not a finding.  The result names the parameters still on a bound
     of their final range (``at_bound``)."""
     r = fit(problem, cand, x0, max_nfev)
+    if getattr(cand, "rough", False) and r.ok:
+        r = _rescan(problem, cand, r, max_nfev)
     for _ in range(WIDENINGS):
         if not r.ok:
             break
@@ -344,8 +380,11 @@ def worker_fit(args):
 
 
 def worker_polish(args):
+    """The accepted fit refined: more evaluations and a finer difference step (the first fit's
+    1 % steps see past the small-scale roughness of an adaptive solver with events; once in
+    the right basin a finer step resolves the optimum)."""
     problem, cand, x0 = args
-    return fit(problem, cand, x0, max_nfev=80)
+    return fit(problem, cand, x0, max_nfev=80, diff_step=2e-3)
 
 
 def crashed_screen(args):

@@ -37,18 +37,22 @@ def _mad_std(r: np.ndarray) -> float:
 
 
 def quantisation_step(x: np.ndarray) -> float:
-    """The converter's step of a quantised channel [channel unit]: the smallest non-zero
-    sample-to-sample change when (nearly) every change is a whole multiple of it, else 0."""
-    d = np.abs(np.diff(np.asarray(x, float)))
-    d = d[d > 0]
+    """The converter's step of a quantised channel [channel unit]: the smallest spacing of
+    the distinct values when (nearly) every spacing is a whole multiple of it, else 0."""
+    d = np.diff(np.unique(np.asarray(x, float)))
     if d.size < 20:
         return 0.0
-    q = float(np.min(d))
-    if q <= 1e-12 * max(np.max(np.abs(x)), 1e-300):
+    d_min = float(np.min(d))
+    if d_min <= 1e-12 * max(np.max(np.abs(x)), 1e-300):
         return 0.0
-    k = d / q
-    whole = np.abs(k - np.round(k)) < 0.02
-    return q if whole.mean() > 0.95 else 0.0
+    # a signal that never lands on neighbouring levels shows a multiple of the step as its
+    # smallest spacing: try its whole fractions, the coarsest that explains every spacing
+    for k in range(1, 9):
+        q = d_min / k
+        r = d / q
+        if np.mean(np.abs(r - np.round(r)) < 0.02) > 0.95:
+            return q
+    return 0.0
 
 
 def noise_std(x: np.ndarray, dt: float) -> float:

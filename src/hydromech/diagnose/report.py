@@ -14,13 +14,12 @@ import numpy as np
 def plot_diagnosis(diag, path=None):
     """Recording vs nominal vs improved, residuals in time and their spectra, per channel.
     Saves to ``path`` when given; returns the matplotlib Figure."""
-    import matplotlib
-    if not os.environ.get("DISPLAY"):
-        matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    # a Figure of its own, not pyplot's: the user's backend and open figures stay as they are
+    from matplotlib.figure import Figure
     from scipy import signal
     n = len(diag.channels)
-    fig, axes = plt.subplots(n, 3, figsize=(15, 3.0 * n), squeeze=False)
+    fig = Figure(figsize=(15, 3.0 * n))
+    axes = fig.subplots(n, 3, squeeze=False)
     t = diag.times
     fs = 1.0 / (t[1] - t[0])
     for j, ch in enumerate(diag.channels):
@@ -49,7 +48,8 @@ def plot_diagnosis(diag, path=None):
         ax.legend(fontsize=7)
     axes[-1, 0].set_xlabel("time [s]")
     axes[-1, 1].set_xlabel("time [s]")
-    fig.suptitle("hydromech diagnosis: " + (", ".join(diag.found) or "nothing missing"))
+    fig.suptitle(f"hydromech diagnosis ({diag.verdict}): "
+                 + (", ".join(diag.found) or "nothing added"))
     fig.tight_layout()
     if path is not None:
         fig.savefig(path, dpi=100)

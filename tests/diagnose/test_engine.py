@@ -1,0 +1,114 @@
+"""The diagnosis engine on small models whose answers are known in closed form: a second
+diagnosis in the same process and work folder sees its own model, verdicts follow the
+chi-square test, a bound that the truth lies beyond is widened, and the CLI passes --set to
+build()."""
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import hydromech
+from hydromech import System
+from hydromech.components import signal as sg
+from hydromech.diagnose import Recording
+
+
+def lag_model(k=1.0, T=0.05, name="lag"):
+    """y = k / (T s + 1) u: input u, output y."""
+    s = System(name)
+    u = s.add_input("u", unit="")
+    g = s.add(sg.Gain("g", k=k))
+    tf = s.add(sg.TransferFunction("tf", [1.0], [T, 1.0]))
+    s.connect(u, g.u)
+    s.connect(g.y, tf.u)
+    s.add_output("y", tf.y.v, unit="")
+    return s
+
+
+def lag_recording(k, T=0.05, noise=0.01, seed=3, duration=6.0, fs=500.0):
+    """The exact response of k/(T s + 1) to a random staircase, plus white noise."""
+    from scipy.signal import lsim
+    rng = np.random.default_rng(seed)
+    t = np.arange(0.0, duration, 1 / fs)
+    levels = rng.uniform(-1, 1, int(duration / 0.25) + 1)
+    u = levels[(t / 0.25).astype(int)]
+    # the model plays the input back linearly between samples: so does the truth here
+    _, y, _ = lsim(([k], [T, 1.0]), u, t, interp=True)
+    return Recording(t, {"u": u, "y": y + rng.normal(0, noise, t.size)}, "lag.csv")
+
+
+def test_a_second_diagnosis_in_the_same_folder_answers_for_its_own_model(tmp_path):
+    rec = lag_recording(k=2.0)
+    work = tmp_path / "w"
+    wrong = hydromech.diagnose(lag_model(k=1.0), rec, inputs=["u"], outputs=["y"],
+                               candidates=["parameter"], max_effects=1, workdir=work,
+                               processes=1, progress=False)
+    right = hydromech.diagnose(lag_model(k=2.0), rec, inputs=["u"], outputs=["y"],
+                               candidates=["parameter"], max_effects=1, workdir=work,
+                               processes=1, progress=False)
+    # the right model's error is the noise alone: 0.01 against a spread of about 1
+    assert right.nrmse_before["y"] < 0.03
+    assert wrong.nrmse_before["y"] > 0.3
+    assert right.verdict == "consistent"
+    assert wrong.missing and wrong.missing[0].effect == "parameter"
+    assert wrong.missing[0].parameters["value"] == pytest.approx(2.0, rel=0.02)
+    assert wrong.verdict == "explained"
+
+
+def test_a_residual_far_above_the_noise_is_never_consistent(tmp_path):
+    rec = lag_recording(k=2.0)
+    d = hydromech.diagnose(lag_model(k=1.0), rec, inputs=["u"], outputs=["y"],
+                           candidates=["sensor_offset"], max_effects=1, workdir=tmp_path,
+                           processes=1, progress=False)
+    assert d.verdict == "unexplained"
+    assert not d.tests["y"].consistent and d.tests["y"].ratio > 10
+    assert "Nothing is missing" not in d.summary()
+    report = d.to_json()
+    assert report["verdict"] == "unexplained" and report["improved_fmu"] is None
+    assert report["remaining"] and report["remaining"][0]["channel"] == "y"
+
+
+def test_a_gain_beyond_its_first_search_range_is_found_by_widening(tmp_path):
+    # the gain candidate searches 0.05-20 x nominal first; the truth is 60 x
+    rec = lag_recording(k=60.0, noise=0.3)
+    d = hydromech.diagnose(lag_model(k=1.0), rec, inputs=["u"], outputs=["y"],
+                           candidates=["parameter"], max_effects=1, workdir=tmp_path,
+                           processes=1, progress=False)
+    assert d.missing, d.log
+    top = d.missing[0]
+    assert top.parameters["value"] == pytest.approx(60.0, rel=0.02)
+    assert not top.at_bound
+
+
+def test_cli_passes_set_to_build_and_names_the_verdict(tmp_path):
+    rec = lag_recording(k=2.0)
+    csv = tmp_path / "lag.csv"
+    rec.to_csv(csv)
+    model = tmp_path / "lag_model.py"
+    model.write_text(
+        "from hydromech import System\n"
+        "from hydromech.components import signal as sg\n"
+        "def build(k=1.0, T=0.05):\n"
+        "    s = System('lag')\n"
+        "    u = s.add_input('u')\n"
+        "    g = s.add(sg.Gain('g', k=k))\n"
+        "    tf = s.add(sg.TransferFunction('tf', [1.0], [T, 1.0]))\n"
+        "    s.connect(u, g.u); s.connect(g.y, tf.u)\n"
+        "    s.add_output('y', tf.y.v)\n"
+        "    return s\n")
+    out = tmp_path / "report"
+    proc = subprocess.run([sys.executable, "-m", "hydromech.cli", "diagnose", str(model),
+                           str(csv), "--inputs", "u", "--outputs", "y", "--report", str(out),
+                           "--candidates", "parameter", "--set", "k=2.0", "--processes", "1"],
+                          capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    report = json.loads((out / "report.json").read_text())
+    assert report["verdict"] == "consistent"
+    assert report["improved_fmu"] is None
+    assert "no improved model" in proc.stdout
+    bad = subprocess.run([sys.executable, "-m", "hydromech.cli", "export", str(model),
+                          str(tmp_path / "x.fmu"), "--set", "gain=2"],
+                         capture_output=True, text=True, timeout=600)
+    assert bad.returncode != 0 and "gain" in bad.stderr and "k, T" in bad.stderr

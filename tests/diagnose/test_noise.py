@@ -1,0 +1,49 @@
+"""The sensor-noise estimate and the consistency test, against known noise (fixed seeds)."""
+import numpy as np
+import pytest
+
+from hydromech.diagnose.noise import noise_std, quantisation_step, residual_tests
+
+
+@pytest.mark.parametrize("signal", ["slow", "near_nyquist", "sweep"])
+def test_noise_estimate_recovers_white_noise_under_any_signal(signal):
+    rng = np.random.default_rng(11)
+    n = 8192
+    t = np.arange(n) * 1e-3
+    x = {"slow": np.sin(2 * np.pi * 3 * t),
+         # a resonance at 0.127 cycles/sample: local fits over 9 samples cannot follow it,
+         # the estimator that can must win
+         "near_nyquist": np.sin(2 * np.pi * 0.127 * np.arange(n)),
+         "sweep": np.sin(2 * np.pi * (1 + 20 * t) * t)}[signal]
+    for sigma in (1e-3, 1e-2):
+        est = noise_std(x + rng.normal(0, sigma, n), 1e-3)
+        assert est == pytest.approx(sigma, rel=0.15)
+
+
+def test_noise_estimate_never_exceeds_the_residual_of_the_right_model():
+    # the residual of the exact model IS the noise: the estimate must not be above it
+    rng = np.random.default_rng(5)
+    n = 4096
+    y = np.sin(2 * np.pi * 0.058 * np.arange(n)) + 0.5 * np.sin(2 * np.pi * 0.127 * np.arange(n))
+    e = rng.normal(0, 0.02, n)
+    assert noise_std(y + e, 1.0) <= 1.05 * np.std(e)
+
+
+def test_quantised_channel_has_at_least_its_converter_noise():
+    t = np.arange(0, 8, 1e-3)
+    q = 5e-8
+    x = np.round(0.1 * np.sin(2 * np.pi * 0.2 * t) / q) * q
+    assert quantisation_step(x) == pytest.approx(q, rel=1e-6)
+    assert noise_std(x, 1e-3) >= q / np.sqrt(12) * 0.999
+
+
+def test_chi_square_test_false_alarm_rate_and_power():
+    rng = np.random.default_rng(2)
+    n, trials = 2000, 400
+    false = sum(not residual_tests(["c"], rng.normal(0, 1.0, (n, 1)), np.array([1.0]), n)[0]
+                .consistent for _ in range(trials))
+    # alpha = 1 %: 4 expected in 400; more than 12 would be a broken test (p < 1e-3)
+    assert false <= 12
+    # a residual 20 % above the noise is detected every time at n = 2000
+    assert all(not residual_tests(["c"], rng.normal(0, 1.2, (n, 1)), np.array([1.0]), n)[0]
+               .consistent for _ in range(50))
