@@ -38,6 +38,7 @@ def run_case(effect, work, T=8.0, friction=False, kind=None):
     got = d.missing[0].parameters.get(key) if (d.missing and key) else None
     drop = max(d.nrmse_before[c] / max(d.nrmse_after[c], 1e-12) for c in d.channels)
     return dict(effect=effect, kind=kind, found=d.missing[0].effect if d.missing else "none",
+                verdict=d.verdict,
                 got=got, truth=truth, drop=drop, time=dt, ok=ok,
                 summary=d.summary() + "\n" + "\n".join(d.log))
 
@@ -51,15 +52,15 @@ def main(argv=None):
     ap.add_argument("--verbose", action="store_true", help="print each diagnosis' summary")
     args = ap.parse_args(argv)
     work = tempfile.mkdtemp(prefix="diagnose_cases_")
-    print("| concealed | excitation | found | parameter (fit / truth) | NRMSE drop | time [s] "
-          "| pass |")
-    print("|---|---|---|---|---|---|---|")
+    print("| concealed | excitation | found | parameter (fit / truth) | NRMSE drop | verdict "
+          "| time [s] | pass |")
+    print("|---|---|---|---|---|---|---|---|")
     for effect in args.effects.split(","):
         r = run_case(effect, work, args.T, args.friction, args.kind)
         par = (f"{r['got']:.4g} / {r['truth']:.4g}" if isinstance(r["got"], float) else
                (f"- / {r['truth']:.4g}" if r["truth"] is not None else ""))
         print(f"| {effect} | {r['kind']} | {r['found']} | {par} | {r['drop']:.1f}x | "
-              f"{r['time']:.0f} | {'yes' if r['ok'] else 'NO'} |", flush=True)
+              f"{r['verdict']} | {r['time']:.0f} | {'yes' if r['ok'] else 'NO'} |", flush=True)
         if args.verbose:
             print("\n".join("    " + ln for ln in r["summary"].splitlines()), flush=True)
 

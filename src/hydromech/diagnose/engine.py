@@ -37,6 +37,7 @@ from . import fitting
 from .candidates import EFFECTS, Candidate, Context, candidates_for
 from .localise import Located, locate
 from .noise import ChannelTest, noise_std, residual_tests
+from .spectra import make_spectra, residual as band_residual
 from .recording import Recording, RecordingError, load_recording
 
 #: a candidate must remove this fraction of the judged error above the irreducible one
@@ -253,13 +254,12 @@ def _prepare(system: System, rec: Recording, inputs, outputs):
     return s
 
 
-def _blocks(n: int, n_blocks: int = N_BLOCKS):
-    """(fit, judge) masks of n samples: the record cut into ``n_blocks`` contiguous blocks,
+def _blocks(n: int, n_blocks: int = N_BLOCKS) -> np.ndarray:
+    """Block index of each of n samples: the record cut into ``n_blocks`` contiguous blocks,
     even ones fitted, odd ones judged, so both span the whole record (an output-error model
     never sees the data it is judged on, whichever block comes first)."""
     k = max(2, min(n_blocks, n // 32))
-    idx = np.minimum((np.arange(n) * k) // n, k - 1)
-    return idx % 2 == 0, idx % 2 == 1
+    return np.minimum((np.arange(n) * k) // n, k - 1)
 
 
 @dataclass(frozen=True)
@@ -272,9 +272,16 @@ class _Setup:
     data: np.ndarray            # raw recording on the grid (n, n_channels)
     noise: np.ndarray           # sensor noise std per channel [SI]
     scale: np.ndarray           # spread per channel [SI]
-    train: np.ndarray
-    valid: np.ndarray
+    blocks: np.ndarray          # block index of every grid sample (see _blocks)
     units: dict
+
+    @property
+    def train(self) -> np.ndarray:
+        return self.blocks % 2 == 0
+
+    @property
+    def valid(self) -> np.ndarray:
+        return self.blocks % 2 == 1
 
     @property
     def dt(self) -> float:
@@ -293,16 +300,15 @@ def _setup(system, rec, inputs, outputs) -> _Setup:
     noise = np.array([noise_std(rec[ch], rec.dt) for ch in outputs])
     scale = np.array([max(np.std(data[:, j]), 0.01 * np.max(np.abs(data[:, j])), 1e-300)
                       for j in range(len(outputs))])
-    train, valid = _blocks(grid.size)
     units = {ch: system.outputs[ch][0].unit for ch in outputs}
-    return _Setup(rec, list(inputs), list(outputs), grid, data, noise, scale, train, valid,
-                  units)
+    return _Setup(rec, list(inputs), list(outputs), grid, data, noise, scale,
+                  _blocks(grid.size), units)
 
 
 # ---- step 2: where to compare, and how much error no model can remove ---------------------
-def _signal_band(data, sigma, dt) -> float:
-    """Highest frequency [Hz] up to which the recording carries signal well above its sensor
-    noise (median over channels): above it a comparison only compares noise."""
+def _signal_bands(data, sigma, dt) -> np.ndarray:
+    """Highest frequency [Hz] per channel up to which the recording carries signal well above
+    its sensor noise: above it a comparison only compares noise."""
     from scipy.signal import welch
     fs = 1.0 / dt
     n = int(min(data.shape[0] // 4, 2 ** int(np.log2(max(fs, 64)))))
@@ -312,7 +318,7 @@ def _signal_band(data, sigma, dt) -> float:
         floor = 2.0 * sigma[j] ** 2 / fs          # one-sided PSD of white noise of std sigma
         above = np.flatnonzero((f > 0) & (P > SIGNAL_TO_NOISE * floor))
         ends.append(f[above[-1]] if above.size else 0.0)
-    return float(np.median(ends))
+    return np.array(ends)
 
 
 def _reproducible_band(sim, retuned, dt) -> float:
@@ -374,9 +380,17 @@ def _calibrate(setup: _Setup, problem: fitting.Problem, raw=None, values=None) -
         raise ModelError(f"{os.path.basename(problem.fmu)}: the model fails to simulate the "
                          "recording")
     retuned = _run_raw(problem, values, rtol=(problem.rtol or 1e-6) * 0.1)
-    f_c = float(np.clip(min(_signal_band(setup.data, setup.noise, dt),
-                            _reproducible_band(raw, retuned, dt)),
-                        min(3.0, 0.1 / dt), 0.4 / dt))
+    f_sig = _signal_bands(setup.data, setup.noise, dt)
+    f_rep = _reproducible_band(raw, retuned, dt)
+    f_c = float(np.clip(min(float(np.median(f_sig)), f_rep), min(3.0, 0.1 / dt), 0.4 / dt))
+    # where chaos, not noise, ends the time-domain band, channels that carry signal above it
+    # are compared there in band powers
+    chaotic = [j for j in range(len(out)) if f_sig[j] > 1.5 * f_c and f_rep < f_sig[j]]
+    spec = None
+    if chaotic and retuned is not None:
+        spec = make_spectra(setup.data, raw, retuned, chaotic, setup.blocks, 1.0 / dt, f_c,
+                            min(float(np.max(f_sig[chaotic])), 0.45 / dt), setup.noise,
+                            MODEL_TOLERANCE)
     p = replace(problem, sos=_lowpass(f_c, dt))
     data = p.filt(setup.data)
     p = replace(p, data=data)
@@ -393,7 +407,7 @@ def _calibrate(setup: _Setup, problem: fitting.Problem, raw=None, values=None) -
     sigma = np.maximum(sigma, 1e-12 * setup.scale)
     ratio = float(np.mean([fitting.effective_ratio(sim[:, j] - data[:, j])
                            for j in range(len(out))]))
-    p = replace(p, sigma=sigma, n_eff_ratio=ratio)
+    p = replace(p, sigma=sigma, n_eff_ratio=ratio, spectra=spec)
     return _Comparison(p, f_c, chaos_full, raw)
 
 
@@ -415,7 +429,16 @@ def _judge(setup: _Setup, comp: _Comparison, raw=None) -> dict:
         if a.consistent != b.consistent:
             return b if a.consistent else a
         return a if a.ratio >= b.ratio else b
-    return {ch: worse(b, f) for ch, b, f in zip(setup.outputs, band, full)}
+    out = {ch: worse(b, f) for ch, b, f in zip(setup.outputs, band, full)}
+    spec = p.spectra
+    if spec is not None:           # the band powers where the model is chaotic
+        r = band_residual(spec, raw, np.ones(n, bool)).reshape(len(spec.channels), -1)
+        for i, j in enumerate(spec.channels):
+            ch = setup.outputs[j]
+            t = residual_tests([ch], r[i][:, None], np.ones(1), r.shape[1])[0]
+            if not t.consistent:
+                out[ch] = worse(out[ch], t)
+    return out
 
 
 def _consistent(tests: dict) -> bool:
@@ -435,7 +458,7 @@ class _Model:
         return self.comp.problem
 
     def sse(self, mask) -> float:
-        return fitting.sse(self.problem, self.problem.filt(self.comp.raw), mask)
+        return fitting.sse(self.problem, self.comp.raw, mask)
 
 
 class _Session:
@@ -572,7 +595,7 @@ def _accept(session, setup, model: _Model, c: Candidate, r: fitting.FitResult, v
     if not 1 / BAND_CHANGE < comp_c.f_c / model.comp.f_c < BAND_CHANGE:
         log.append(f"  fit band 0-{model.comp.f_c:.1f} Hz -> 0-{comp_c.f_c:.1f} Hz with {c.key}")
     pc = comp_c.problem
-    sse_r = fitting.sse(pc, pc.filt(comp_c.raw), setup.valid)
+    sse_r = fitting.sse(pc, comp_c.raw, setup.valid)
     # polish: a half-converged fit leaves a residual the next round would mistake for
     # another missing effect
     x_best = np.array([p.to_unit(np.clip(r.values[p.name], *r.ranges.get(p.name, (p.lower, p.upper))))
@@ -599,7 +622,7 @@ def _whole_record(new: _Model, old: _Model) -> tuple[float, float, dict]:
     seen in the new model's band."""
     p = new.problem
     every = np.ones(p.grid.size, bool)
-    a, b = p.filt(old.comp.raw), p.filt(new.comp.raw)
+    a, b = old.comp.raw, new.comp.raw
     na, nb = fitting.nrmse_by_channel(p, a, every), fitting.nrmse_by_channel(p, b, every)
     return (fitting.sse(p, a, every), fitting.sse(p, b, every),
             {ch: (na[ch], nb[ch]) for ch in p.outputs})
@@ -618,7 +641,7 @@ def _round(session, setup, ctx, model: _Model, allowed, tried, k, progress, log)
     order = sorted(cands, key=lambda c: (screened[c.key][0], c.complexity))
     to_fit = [c for c in order if np.isfinite(screened[c.key][0])][:N_FIT]
     results = _fit(session, to_fit, variants, screened, progress)
-    n_valid = int(setup.valid.sum()) * len(setup.outputs)
+    n_valid = fitting.residuals(model.problem, model.comp.raw, setup.valid).size
     ratio = model.problem.n_eff_ratio
     choice = _choose(results, to_fit, n_valid, ratio, log)
     sse_cur = model.sse(setup.valid)
@@ -749,8 +772,8 @@ def _conclude(session, setup, system, base: _Model, model: _Model, accepted, rej
     grid, outputs = setup.grid, setup.outputs
     every = np.ones(grid.size, bool)
     nominal, improved = p.filt(base.comp.raw), p.filt(model.comp.raw)
-    nrmse_before = fitting.nrmse_by_channel(p, nominal, every)
-    nrmse_after = fitting.nrmse_by_channel(p, improved, every)
+    nrmse_before = fitting.nrmse_by_channel(p, base.comp.raw, every)
+    nrmse_after = fitting.nrmse_by_channel(p, model.comp.raw, every)
     raw_p = replace(p, data=setup.data, sos=None)
     tests = _judge(setup, model.comp)
     consistent = _consistent(tests)

@@ -33,6 +33,8 @@ class Problem:
     rtol: float | None = None
     sos: np.ndarray | None = None   # zero-phase low-pass applied to simulations (data: already)
     sigma: np.ndarray | None = None  # per-channel irreducible error (noise + chaos) [SI]
+    #: band-power comparison above the time-domain band where the model is chaotic (or None)
+    spectra: "Spectra | None" = None
 
     @property
     def weight(self):
@@ -110,25 +112,39 @@ def _runner(problem: Problem):
 
 
 def simulate(problem: Problem, values: dict, stop=None, rtol=None):
-    """Simulated channels (n, n_channels) or None when the FMU fails.  stop [s]: end of the
-    run (default: the last sample the fit or its judgement uses)."""
+    """The model's raw simulated channels (n, n_channels), or None when the FMU fails.
+    stop [s]: end of the run (default: the last sample the fit or its judgement uses)."""
     if stop is None and (problem.valid.any() or problem.train.any()):
         stop = problem.grid[problem.valid | problem.train][-1]
     try:
-        return problem.filt(_runner(problem).run(values, stop, rtol))
+        return _runner(problem).run(values, stop, rtol)
     except SimulationError:
         return None
 
 
-def sse(problem: Problem, sim, mask) -> float:
-    if sim is None:
-        return float("inf")
-    n = sim.shape[0]
-    r = (sim - problem.data[:n]) * problem.weight
-    return float(np.sum(r[mask[:n]] ** 2))
+def residuals(problem: Problem, raw, mask) -> np.ndarray | None:
+    """The weighted residual vector of a raw simulation on the samples ``mask`` selects: the
+    time-domain part in the fit band (in units of each channel's irreducible error), then the
+    band-power part above it where the model is chaotic (spectra.py).  None for a failed run."""
+    if raw is None:
+        return None
+    n = raw.shape[0]
+    r = ((problem.filt(raw) - problem.data[:n]) * problem.weight)[mask[:n]].ravel()
+    if problem.spectra is None:
+        return r
+    from .spectra import residual
+    return np.concatenate([r, residual(problem.spectra, raw, mask)])
 
 
-def nrmse_by_channel(problem: Problem, sim, mask) -> dict:
+def sse(problem: Problem, raw, mask) -> float:
+    """Sum of squared weighted residuals (see :func:`residuals`); inf for a failed run."""
+    r = residuals(problem, raw, mask)
+    return float("inf") if r is None else float(np.sum(r**2))
+
+
+def nrmse_by_channel(problem: Problem, raw, mask) -> dict:
+    """{channel: RMS error / the recording's spread} of a raw simulation in the fit band."""
+    sim = problem.filt(raw)
     out = {}
     for j, ch in enumerate(problem.outputs):
         if sim is None:
@@ -159,11 +175,7 @@ def screen(problem: Problem, cand: Candidate) -> tuple[float, np.ndarray]:
     stop = problem.grid[problem.train][-1]
 
     def resid(x):
-        sim = simulate(problem, _values(cand, x), stop)
-        if sim is None:
-            return None
-        n = sim.shape[0]
-        return ((sim - problem.data[:n]) * problem.weight)[problem.train[:n]].ravel()
+        return residuals(problem, simulate(problem, _values(cand, x), stop), problem.train)
 
     def cost(r):
         return float(np.sum(r**2)) if r is not None else float("inf")
@@ -209,15 +221,14 @@ def fit(problem: Problem, cand: Candidate, x0=None, max_nfev: int = 30,
     x0 = np.clip(x0, lo + 1e-9 * (hi - lo), hi - 1e-9 * (hi - lo))
     stop = problem.grid[problem.train][-1]
     n_train = int(problem.train.sum()) * len(problem.outputs)
-    penalty = np.full(n_train, 1e3)
+    spec = problem.spectra
+    size = n_train + (len(spec.channels) * spec.n_bands * 1 if spec is not None else 0)
 
     def residual(x):
-        sim = simulate(problem, _values(cand, x), stop)
-        if sim is None:
-            return penalty
-        n = sim.shape[0]
-        r = (sim - problem.data[:n]) * problem.weight
-        return r[problem.train[:n]].ravel()
+        r = residuals(problem, simulate(problem, _values(cand, x), stop), problem.train)
+        if r is None or r.size != size:
+            return np.full(size, 1e3)           # a failed (or cut short) run: far off
+        return r
 
     try:
         # steps of 1 % in the optimiser's coordinates: an adaptive solver with events makes
