@@ -99,9 +99,9 @@ def layout(model: CompiledModel) -> Layout:
 class _Emitter:
     """Accumulates C lines, with a printer whose name map grows with the temporaries."""
 
-    def __init__(self, names, large=False):
+    def __init__(self, names, large=False, tables=None):
         self.names = dict(names)
-        self.printer = ModelPrinter(self.names)
+        self.printer = ModelPrinter(self.names, tables)
         self.large = large
         self.cuts: list[int] = []   # line counts after which no temporary is live
         if large:                   # print sums in sympy's internal order: 3x faster
@@ -291,7 +291,11 @@ def generate(model: CompiledModel, jacobian: str = "auto") -> ModelInfo:
     from . import sparse_jacobian as sj
     vector = jacobian == "vector" or (jacobian == "auto"
                                       and sj.unrolled_size(model) > sj.UNROLLED_LIMIT)
-    emitter = functools.partial(_Emitter, large=vector)
+    # the tables the model uses, numbered in the C by first appearance (codegen/tables.py)
+    table_nums = {k: i for i, k in enumerate(tables_used(
+        [r for b in model.blocks for r in b.residuals]
+        + list(model.aliases.values()) + list(model.indicators)))}
+    emitter = functools.partial(_Emitter, large=vector, tables=table_nums)
 
     # ---- hm_eval -------------------------------------------------------------------------
     dots = _DotTables(names, lay.vr) if vector else None
@@ -332,13 +336,13 @@ def generate(model: CompiledModel, jacobian: str = "auto") -> ModelInfo:
             "ctx, t, r, modes, J", jac_lines, jac_cuts, prologue=[prologue], limit=limit)
         helpers += tables + more
     else:
-        jac_body, deps, work_j = _jacobian(model, lay, names, levels)
+        jac_body, deps, work_j = _jacobian(model, lay, names, levels, table_nums)
     max_work = max(max_work, work_j)
 
     info = _model_info(model, lay, deps)
     if vector:
         info.model_cflags = LARGE_MODEL_CFLAGS
-    src = _render(model, lay, info, eval_body, em_z.lines, jac_body, max_work, helpers)
+    src = _render(model, lay, info, eval_body, em_z.lines, jac_body, max_work, table_nums, helpers)
     info.model_c = src
     digest = hashlib.sha1(src.encode()).hexdigest()
     info.guid = "{" + str(uuid.UUID(digest[:32])) + "}"
@@ -346,13 +350,13 @@ def generate(model: CompiledModel, jacobian: str = "auto") -> ModelInfo:
     return info
 
 
-def _jacobian(model, lay, names, levels):
+def _jacobian(model, lay, names, levels, tables):
     nx, nu = len(model.states), len(model.inputs)
     col = {x: i for i, x in enumerate(model.states)}
     col.update({u: nx + j for j, u in enumerate(model.inputs)})
     tcol = nx + nu
     D: dict = {s: {c: sp.Integer(1)} for s, c in col.items()}
-    em = _Emitter(names)
+    em = _Emitter(names, tables=tables)
     max_work = 1
 
     def chain(expr, own=()):
@@ -551,7 +555,8 @@ def _split_function(name, params, args, lines, cuts, prologue=(), limit=None):
     return helpers, body
 
 
-def _render(model, lay, info, eval_body, z_body, jac_body, max_work, helpers=()) -> str:
+def _render(model, lay, info, eval_body, z_body, jac_body, max_work, tables,
+            helpers=()) -> str:
     nr = len(lay.order)
     params = [s for s in lay.order if lay.kind[s] == "parameter"]
     start = []
@@ -588,9 +593,7 @@ def _render(model, lay, info, eval_body, z_body, jac_body, max_work, helpers=())
         "#include <math.h>", "#include <stdio.h>", "#include <string.h>",
         '#include "hm_model.h"',
         *_MATH_CONSTANTS, "",
-        *[table_c(k) for k in tables_used(
-            [r for b in model.blocks for r in b.residuals]
-            + list(model.aliases.values()) + list(model.indicators))],
+        *[table_c(k, i) for k, i in tables.items()],
         "",
         f"const char hm_model_name[] = {_c_string(model.name)};",
         'const char hm_guid[] = "@GUID@";',

@@ -5,14 +5,24 @@ import sympy as sp
 from sympy.printing.c import C99CodePrinter
 
 from ..core.errors import BuildError
+from ..core.functions import table_name
 
 
 class ModelPrinter(C99CodePrinter):
-    """Prints symbols through a name map; any symbol without storage is a compiler bug."""
+    """Prints symbols through a name map; any symbol without storage is a compiler bug.
+    ``tables``: {table id: its number in the C} (see codegen/tables.py)."""
 
-    def __init__(self, names: dict):
+    def __init__(self, names: dict, tables: dict | None = None):
         super().__init__()
         self.names = names
+        self.tables = tables if tables is not None else {}
+
+    def _table(self, k) -> int:
+        try:
+            return self.tables[int(k)]
+        except KeyError:
+            raise BuildError(f"code generation: {table_name(k)} (table id {int(k)}) is not "
+                             "among the tables emitted for this model") from None
 
     def _print_Symbol(self, expr):
         try:
@@ -49,11 +59,11 @@ class ModelPrinter(C99CodePrinter):
         return super()._print_Pow(expr)
 
     def _print_Table(self, expr):
-        return f"hm_table_{int(expr.args[0])}({self._print(expr.args[1])})"
+        return f"hm_table_{self._table(expr.args[0])}({self._print(expr.args[1])})"
 
     def _print_TableDerivative(self, expr):
         k, n, x = expr.args
-        return f"hm_table_d_{int(k)}({int(n)}, {self._print(x)})"
+        return f"hm_table_d_{self._table(k)}({int(n)}, {self._print(x)})"
 
     def doprint_expr(self, expr) -> str:
         return self.doprint(sp.sympify(expr))

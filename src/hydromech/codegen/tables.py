@@ -1,25 +1,31 @@
-"""C for the interpolation tables used by a model (see hydromech.core.functions.table)."""
+"""C for the interpolation tables used by a model (see hydromech.core.functions.table).
+
+A table's id is a content hash; the C names the tables a model uses hm_table_0, hm_table_1, ...
+in the order of tables_used (first appearance in the model's equations, which are in a
+deterministic order), so the C does not depend on which other tables the process made."""
 from __future__ import annotations
 
 from ..core.functions import Table, TableDerivative, table_data
 
 
 def tables_used(exprs) -> list[int]:
-    """Ids of the tables referenced in ``exprs``."""
-    ids = set()
+    """Ids of the tables referenced in ``exprs``, in order of first appearance (several new
+    in one expression: by id); the index in this list is the table's number in the C."""
+    ids: dict[int, None] = {}
     for e in exprs:
-        for f in e.atoms(Table, TableDerivative):
-            ids.add(int(f.args[0]))
-    return sorted(ids)
+        for k in sorted({int(f.args[0]) for f in e.atoms(Table, TableDerivative)}):
+            ids.setdefault(k)
+    return list(ids)
 
 
 def _arr(name, vals):
     return f"static const double {name}[] = {{{', '.join(repr(float(v)) for v in vals)}}};"
 
 
-def table_c(k: int) -> str:
-    """Static data and lookup/slope functions of table k (the law of evaluate_table)."""
-    xs, ys, kind = table_data(k)
+def table_c(table_id: int, k: int) -> str:
+    """Static data and lookup/slope functions of the table with id ``table_id``, numbered k in
+    the C (the law of evaluate_table)."""
+    xs, ys, kind = table_data(table_id)
     n = len(xs)
     lines = [_arr(f"hm_tx_{k}", xs), _arr(f"hm_ty_{k}", ys),
              f"static inline int hm_tseg_{k}(double x) {{ /* segment i with x[i] <= x < x[i+1], clamped */",

@@ -4,16 +4,24 @@
 fatigue load profile).  It is a sympy Function of ``x`` whose data live in a registry; the code
 generator emits the data as C arrays and a binary-search lookup, and differentiates it for the
 Jacobian.  Outside the table the end values are held.
+
+A table is identified by a hash of its content (x and y values, kind and name), not by the
+order tables were made in: the same model built twice in one process, whatever tables were
+made in between, holds the same ``Table(id, x)`` and so compiles to the same C and GUID.  The
+code generator numbers the tables a model uses itself (see codegen/tables.py).
 """
 from __future__ import annotations
+
+import hashlib
 
 import numpy as np
 import sympy as sp
 
 from .errors import ModelError
 
-_TABLES: list[tuple[np.ndarray, np.ndarray, str]] = []
-_NAMES: list[str] = []
+#: {table id: (xs, ys, kind)} and {table id: name}; the id is the content hash (table_id)
+_TABLES: dict[int, tuple[np.ndarray, np.ndarray, str]] = {}
+_NAMES: dict[int, str] = {}
 KINDS = ("linear", "cosine", "hold")
 
 
@@ -37,18 +45,39 @@ def table(xs, ys, x, kind: str = "linear", name: str = "table") -> sp.Expr:
         i = int(np.argmax(np.diff(xs) <= 0))
         raise ModelError(f"{name}: table x values must be strictly increasing "
                          f"(x[{i}] = {xs[i]:g}, x[{i + 1}] = {xs[i + 1]:g})")
-    _TABLES.append((xs, ys, kind))
-    _NAMES.append(name)
-    return Table(sp.Integer(len(_TABLES) - 1), x)
+    k = table_id(xs, ys, kind, name)
+    if k not in _TABLES:
+        xs, ys = xs.copy(), ys.copy()      # the caller's arrays may change afterwards
+        xs.flags.writeable = ys.flags.writeable = False
+        _TABLES[k] = (xs, ys, kind)
+        _NAMES[k] = name
+    return Table(sp.Integer(k), x)
+
+
+def table_id(xs, ys, kind: str, name: str) -> int:
+    """The id of a table: 63 bits of a SHA-256 of its values (as little-endian doubles), kind
+    and name, the same in every process and on every platform."""
+    h = hashlib.sha256()
+    for part in (np.ascontiguousarray(xs, dtype="<f8").tobytes(),
+                 np.ascontiguousarray(ys, dtype="<f8").tobytes(),
+                 kind.encode(), name.encode()):
+        h.update(len(part).to_bytes(8, "little"))
+        h.update(part)
+    return int.from_bytes(h.digest()[:8], "little") >> 1
 
 
 def table_data(k: int):
-    """(xs, ys, kind) of table number k."""
+    """(xs, ys, kind) of the table with id k."""
     return _TABLES[int(k)]
 
 
+def table_name(k: int) -> str:
+    """The name (for messages) of the table with id k."""
+    return _NAMES[int(k)]
+
+
 def evaluate_table(k: int, x, derivative: int = 0):
-    """Numerical value (derivative=0) or derivative of order ``derivative`` of table k at x,
+    """Numerical value (derivative=0) or derivative of order ``derivative`` of table id k at x,
     the same law the generated C uses."""
     xs, ys, kind = _TABLES[int(k)]
     x = np.asarray(x, dtype=float)
@@ -72,7 +101,8 @@ def evaluate_table(k: int, x, derivative: int = 0):
 
 
 class Table(sp.Function):
-    """Table(k, x): interpolated value of registered table k at x (see :func:`table`)."""
+    """Table(k, x): interpolated value of the registered table with id k at x (see
+    :func:`table`)."""
     nargs = 2
     is_real = True
 
