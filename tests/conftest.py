@@ -1,6 +1,19 @@
 """Shared fixtures: FMUs are built into pytest's tmp dirs, never into the working tree, and
-every FMU a test builds through ``export`` must pass fmpy's validation."""
+every FMU a test builds through ``export`` must pass fmpy's validation.
+
+Randomised tests (hypothesis, in tests/robustness) draw the same examples on every run: the
+profile "ci", loaded unless HYPOTHESIS_PROFILE (or pytest's --hypothesis-profile) names
+another, derives each test's seed from the test itself and keeps no example database, so a
+run passes or fails by the code, never by the draw.  HYPOTHESIS_PROFILE=explore draws fresh
+examples (and remembers failing ones in .hypothesis/) to hunt for new failures."""
+import os
+
 import pytest
+from hypothesis import settings
+
+settings.register_profile("ci", derandomize=True, database=None, print_blob=True)
+settings.register_profile("explore", derandomize=False)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 
 @pytest.fixture
