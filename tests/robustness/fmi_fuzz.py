@@ -12,6 +12,15 @@ The oracle keeps a shadow of every instance's FMI state (section 3.2.3 for Model
     returns fmi2OK, and the Reals it reports are finite;
   - a call on a NULL or freed instance returns fmi2Error.
 
+Every status moves the shadow as the standard's state machine prescribes (Oracle.settle):
+fmi2OK and fmi2Warning to the call's next state; fmi2Error on a call the oracle judged valid
+to the error state, where only fmi2Reset, fmi2FreeInstance, the FMU-state functions and the
+getters (for debugging) remain (FMI 2.0, 2.1.3 and the state tables of 3.2.3 and 4.2.4); a
+call refused as wrong (state, interface or argument) leaves the instance as it was (the
+runtime's documented extension, fmi2.c, so that an importer can recover); fmi2Discard of
+fmi2DoStep to stepFailed, of a Model Exchange evaluation nowhere (the integrator retries with
+a smaller step).
+
 An instance stops being benign once it has accepted a value the fuzzer calls wild (zero,
 negative, huge or tiny parameters, huge inputs or states, a corrupted FMU state): from then on
 the oracle demands only the rules that hold whatever the numbers do.
@@ -417,6 +426,22 @@ class Oracle:
         elif ok_when and not lenient and s != OK:
             self.fail(i, rec, "must be fmi2OK")
 
+    @staticmethod
+    def served(rec) -> bool:
+        return rec["status"] in (OK, WARNING)
+
+    def settle(self, sh, rec, success=None, refused=False):
+        """Move the shadow as FMI 2.0 prescribes for the call's status: fmi2OK / fmi2Warning
+        to ``success`` (None: the state is unchanged); fmi2Error to the error state "E" unless
+        the call was ``refused`` as wrong (then the instance is as it was); fmi2Discard: as it
+        was (callers with a discard state, fmi2DoStep, handle it themselves)."""
+        status = rec["status"]
+        if status in (OK, WARNING):
+            if success is not None:
+                sh.state = success
+        elif status == ERROR and not refused:
+            sh.state = "E"
+
     def gate(self, i, rec, sh, name, row=None) -> bool:
         """Common precondition: interface and state (row of the state table, default the
         operation's name).  True when the call may proceed."""
@@ -451,7 +476,8 @@ class Oracle:
         valid = _finite(start) and (not stop_def or stop >= start) \
             and (not tol_def or (_finite(tol) and tol > 0))
         self.expect(i, rec, valid, error_when=not valid)
-        if rec["status"] == OK:
+        self.settle(sh, rec, refused=not valid)
+        if self.served(rec):
             sh.stop = stop if stop_def else None
             if tol_def:     # the tolerance is written into the parameter solver.rtol
                 rtol = self.rtol_vr()
@@ -462,27 +488,31 @@ class Oracle:
     def on_enter_init(self, i, rec, sh, slot):
         if self.gate(i, rec, sh, "enter_init"):
             self.expect(i, rec, True)
-            if rec["status"] == OK:
-                sh.state = "N"
+            self.settle(sh, rec, "N")
 
     def on_exit_init(self, i, rec, sh, slot):
         if not self.gate(i, rec, sh, "exit_init"):
             return
         self.expect(i, rec, sh.benign and not sh.bad, error_when=bool(sh.bad) and sh.known)
-        sh.state = ("C" if sh.kind == CS else "V") if rec["status"] == OK else "E"
+        # a refusal of the parameters is an error of the model, not of the call: state error
+        self.settle(sh, rec, "C" if sh.kind == CS else "V")
 
     def on_terminate(self, i, rec, sh, slot):
         if self.gate(i, rec, sh, "terminate"):
             self.expect(i, rec, True)
-            sh.state = "T"
+            self.settle(sh, rec, "T")
 
     def on_reset(self, i, rec, sh, slot):
         self.expect(i, rec, True)
-        self.shadows[slot] = Shadow(sh.kind)
+        if self.served(rec):
+            self.shadows[slot] = Shadow(sh.kind)
+        else:
+            self.settle(sh, rec)
 
     def on_debug_logging(self, i, rec, sh, slot, on, cats):
         invalid = any(c not in LOG_CATEGORIES for c in cats)
         self.expect(i, rec, not invalid, error_when=invalid)
+        self.settle(sh, rec, refused=invalid)
 
     def on_get_real(self, i, rec, sh, slot, vrs):
         if not self.gate(i, rec, sh, "get_real"):
@@ -492,6 +522,8 @@ class Oracle:
         if rec["status"] == OK and sh.benign and sh.known and sh.state != "E" \
                 and not all(map(math.isfinite, rec["values"])):
             self.fail(i, rec, f"fmi2OK with non-finite values {rec['values']}")
+        # the model failed to evaluate: fmi2Discard in continuous-time mode, else fmi2Error
+        self.settle(sh, rec, refused=invalid)
 
     def on_set_real(self, i, rec, sh, slot, vrs, values):
         if not self.gate(i, rec, sh, "set_real"):
@@ -508,7 +540,8 @@ class Oracle:
             elif v["kind"] == "tunable" and sh.state not in "IN" and not v["min"] <= x <= v["max"]:
                 invalid = True
         self.expect(i, rec, not invalid, error_when=invalid and sh.known)
-        if rec["status"] == OK:
+        self.settle(sh, rec, refused=invalid)
+        if self.served(rec):
             for vr, x in zip(vrs, values):
                 v = meta["vars"][vr]
                 if v["kind"] in ("fixed", "tunable"):
@@ -528,6 +561,7 @@ class Oracle:
         invalid = any(u not in m["derivatives"] + m["outputs"] for u in unknowns) \
             or any(k not in m["states"] + m["inputs"] for k in knowns)
         self.expect(i, rec, sh.benign and sh.known and sh.state != "E", error_when=invalid)
+        self.settle(sh, rec, refused=invalid)
 
     def on_do_step(self, i, rec, sh, slot, t_spec, h):
         if not self.gate(i, rec, sh, "do_step"):
@@ -543,7 +577,10 @@ class Oracle:
             invalid = True
         sane = sh.benign and sh.known and t_now is not None and h <= 10.0
         self.expect(i, rec, sane, error_when=invalid and sh.known)
-        if rec["status"] == DISCARD:
+        # with an explicit communication point the FMU's time is not known (t_now None): an
+        # fmi2Error may be the refusal of a point that is not the FMU's time
+        self.settle(sh, rec, refused=invalid or t_now is None)
+        if rec["status"] == DISCARD:        # only part of the step computed (4.2.4)
             sh.state = "F"
 
     def on_cs_status(self, i, rec, sh, slot, kind):
@@ -560,34 +597,38 @@ class Oracle:
     def on_enter_event(self, i, rec, sh, slot):
         if self.gate(i, rec, sh, "enter_event"):
             self.expect(i, rec, True)
-            sh.state = "V"
+            self.settle(sh, rec, "V")
 
     def on_new_discrete_states(self, i, rec, sh, slot):
         if self.gate(i, rec, sh, "new_discrete_states"):
             self.expect(i, rec, sh.benign and sh.known)
-            if rec["status"] != OK:
-                sh.state = "E"
+            self.settle(sh, rec)
 
     def on_enter_continuous(self, i, rec, sh, slot):
         if self.gate(i, rec, sh, "enter_continuous"):
             self.expect(i, rec, True)
-            sh.state = "O"
+            self.settle(sh, rec, "O")
 
     def on_completed_step(self, i, rec, sh, slot):
         if self.gate(i, rec, sh, "completed_step"):
             self.expect(i, rec, sh.benign and sh.known)
+            # fmi2Discard (the step's end could not be evaluated): the integrator retries;
+            # fmi2Error (the accepted point itself is invalid, e.g. cavitation): state error
+            self.settle(sh, rec)
 
     def on_set_time(self, i, rec, sh, slot, t):
         if self.gate(i, rec, sh, "set_time"):
             self.expect(i, rec, _finite(t), error_when=not _finite(t))
-            if rec["status"] == OK and abs(t) > 100:
+            self.settle(sh, rec, refused=not _finite(t))
+            if self.served(rec) and abs(t) > 100:
                 sh.benign = False
 
     def on_set_states(self, i, rec, sh, slot, x, n):
         if self.gate(i, rec, sh, "set_states"):
             wrong = n != self.meta["n_states"]
             self.expect(i, rec, not wrong, error_when=wrong)
-            if rec["status"] == OK and not all(
+            self.settle(sh, rec, refused=wrong)
+            if self.served(rec) and not all(
                     self.benign_value(vr, v) for vr, v in zip(self.meta["states"], x)):
                 sh.benign = False
 
@@ -598,14 +639,16 @@ class Oracle:
         wrong = n != want
         self.expect(i, rec, (sh.benign and sh.known and sh.state != "E") or which in ("x", "nom"),
                     error_when=wrong)
+        self.settle(sh, rec, refused=wrong)
         if rec["status"] == OK and which == "der" and sh.benign and sh.known \
                 and not all(map(math.isfinite, rec["values"])):
             self.fail(i, rec, "fmi2OK with non-finite derivatives")
 
     def on_get_state(self, i, rec, sh, slot, k):
         self.expect(i, rec, True)
-        if rec["status"] == OK:
+        if self.served(rec):
             self.snaps[k] = Snapshot(replace(sh), slot)
+        self.settle(sh, rec)
 
     def on_set_state(self, i, rec, sh, slot, k):
         snap = self.snaps[k]
@@ -614,8 +657,10 @@ class Oracle:
             return
         smuggles = snap is not None and bool(snap.shadow.bad) and sh.state not in "IN"
         self.expect(i, rec, not smuggles, error_when=smuggles and sh.known)
-        if rec["status"] == OK and snap is not None:
+        if self.served(rec) and snap is not None:
             self.restore(sh, snap.shadow)
+        # a state of unknown origin (snap None) may be refused as foreign: not an error state
+        self.settle(sh, rec, refused=smuggles or snap is None)
 
     def rtol_vr(self) -> int:
         return next(vr for vr, v in enumerate(self.meta["vars"])
@@ -633,7 +678,8 @@ class Oracle:
     def on_free_state(self, i, rec, sh, slot, k):
         dead = self.snaps[k] is not None and self.snaps[k].owner is None
         self.expect(i, rec, not dead)
-        if rec["status"] == OK and self.snaps[k] is not None and self.snaps[k].owner is not None:
+        self.settle(sh, rec, refused=dead)
+        if self.served(rec) and self.snaps[k] is not None and self.snaps[k].owner is not None:
             self.snaps[k] = Snapshot(self.snaps[k].shadow, None)      # freed: never valid again
 
     def on_serialize_roundtrip(self, i, rec, sh, slot, k, flips):
@@ -645,9 +691,10 @@ class Oracle:
         if not flips:
             smuggles = bool(snap.shadow.bad) and sh.state not in "IN"
             self.expect(i, rec, not smuggles, error_when=smuggles and sh.known)
-            if rec["status"] == OK:
+            if self.served(rec):
                 self.restore(sh, snap.shadow)
-        elif rec["status"] == OK:
+            self.settle(sh, rec, refused=smuggles)
+        elif self.served(rec):
             # corrupted but accepted: the numbers may be anything now
             self.restore(sh, snap.shadow)
             sh.benign = False

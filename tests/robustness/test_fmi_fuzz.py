@@ -21,7 +21,7 @@ from hypothesis import strategies as st
 
 import fmi_ops
 from fmi_fuzz import Oracle, sequences
-from fmi_ops import CS, ERROR, ME, OK, Runner
+from fmi_ops import CS, DISCARD, ERROR, ME, OK, Runner
 
 HERE = Path(__file__).parent
 COUNTS = {"sequences": 0, "calls": 0, "child_sequences": 0}
@@ -193,6 +193,58 @@ def test_fmu_states_are_freed_with_their_instance(fuzz_lib_path, fuzz_meta):
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert statuses(traces[0])[-2:] == [ERROR, ERROR]
     assert "is not a state of model 'fuzz_rig'" in traces[0][-2]["log"][0][2]
+
+
+def test_a_failed_integrator_step_leaves_the_instance_in_the_error_state(lib, fuzz_meta):
+    """fmi2CompletedIntegratorStep at a point outside the valid range (cavitation: a pressure of
+    -1e300 Pa set as a state) is fmi2Error, and after fmi2Error only the error state's calls
+    remain (FMI 2.0, 2.1.3): continuing the integration is refused, fmi2Reset is served.  The
+    oracle used to keep such an instance in continuous-time mode and demand fmi2OK of the next
+    fmi2SetTime, so the fuzz test failed whenever it drew this sequence."""
+    nx = fuzz_meta["n_states"]
+    p = next(k for k, vr in enumerate(fuzz_meta["states"])
+             if fuzz_meta["vars"][vr]["name"] == "vol.p")
+    x = [1e-3, 0.0, 1e5][:nx]
+    x[p] = -1e300
+    trace = run_checked(lib, fuzz_meta, [
+        ["instantiate", ME, True, "r", False], ["setup", 0, False, 0.0, 0.0, False, 0.0],
+        ["enter_init", 0], ["exit_init", 0], ["new_discrete_states", 0],
+        ["enter_continuous", 0], ["set_states", 0, x, nx], ["completed_step", 0],
+        ["set_time", 0, 0.01], ["enter_event", 0], ["get_real", 0, [0]], ["reset", 0]])
+    assert statuses(trace)[-5:] == [ERROR, ERROR, ERROR, OK, OK]
+    assert "left its valid range" in trace[-5]["log"][0][2]
+    assert "may not be called in state error" in trace[-4]["log"][0][2]
+
+
+def test_the_oracle_follows_an_error_into_the_error_state(fuzz_meta):
+    """The oracle itself: after a valid call that failed with fmi2Error it demands fmi2Error of
+    a call the error state does not allow; after a call refused for a bad argument it does
+    not (the instance is as it was)."""
+    nx = fuzz_meta["n_states"]
+    ok = {"status": OK, "log": []}
+    err = {"status": ERROR, "log": [(ERROR, "logStatusError", "refused")]}
+    start = [["instantiate", ME, True, "r", False], ["setup", 0, False, 0.0, 0.0, False, 0.0],
+             ["enter_init", 0], ["exit_init", 0], ["new_discrete_states", 0],
+             ["enter_continuous", 0], ["set_states", 0, [-1e300] * nx, nx]]   # no more benign
+
+    def trace(failing, then_status):
+        recs = [{"op": start[0], "handle": True, "slot": 0, "log": []}]
+        recs += [dict(ok, op=op) for op in start[1:]]
+        return recs + [dict(err, op=failing), dict(then_status, op=["set_time", 0, 0.01])]
+
+    served_after_error = trace(["completed_step", 0], ok)
+    with pytest.raises(AssertionError, match="must be fmi2Error"):
+        Oracle(fuzz_meta).check(served_after_error)
+    Oracle(fuzz_meta).check(trace(["completed_step", 0], err))
+    # a wrong array length is refused, the instance stays in continuous-time mode
+    Oracle(fuzz_meta).check(trace(["set_states", 0, [0.0] * (nx + 1), nx + 1], ok))
+    with pytest.raises(AssertionError, match="must be fmi2OK"):
+        Oracle(fuzz_meta).check(trace(["set_states", 0, [0.0] * (nx + 1), nx + 1], err))
+    # fmi2Discard of a Model Exchange evaluation: the integrator may retry, no state change
+    discard = {"status": DISCARD, "log": [(DISCARD, "logStatusDiscard", "retry")]}
+    recs = trace(["completed_step", 0], ok)
+    recs[-2] = dict(discard, op=["completed_step", 0])
+    Oracle(fuzz_meta).check(recs)
 
 
 @pytest.fixture(scope="module", autouse=True)

@@ -7,9 +7,10 @@
  * up in the registry of live instances (instance.c) before it is touched: NULL, a freed
  * instance (also a second fmi2FreeInstance) or a foreign pointer is fmi2Error without a message,
  * as there is no logger to give it to.  FMU states are registered likewise and freed with the
- * instance that made them.  A failure of the model
- * itself during initialization or at an event moves the instance to the error state; a failed
- * integration in fmi2DoStep returns fmi2Discard (state stepFailed), with the reason logged. */
+ * instance that made them.  A failure of the model itself during initialization, at an event
+ * or in any evaluation outside Model Exchange's continuous-time mode (fmi2GetReal after a bad
+ * input, say) is fmi2Error and moves the instance to the error state; a failed integration in
+ * fmi2DoStep returns fmi2Discard (state stepFailed), with the reason logged. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -111,7 +112,9 @@ static int bad_vr(hm_instance *inst, const char *fname, fmi2ValueReference vr)
 /* Bring derived values up to date after inputs, parameters, states or time changed.  In
  * initialization mode the modes are not frozen yet, so they are made consistent too.  A model
  * failure is fmi2Discard in Model Exchange time stepping (the integrator may retry with a smaller
- * step), fmi2Error otherwise; the instance state is not changed. */
+ * step; the state is not changed), fmi2Error otherwise, and after fmi2Error the instance is in
+ * the error state (FMI 2.0, 2.1.3: the simulation cannot go on; fmi2Reset, fmi2FreeInstance,
+ * fmi2SetFMUstate and the getters for debugging remain). */
 static fmi2Status refresh(hm_instance *inst, const char *fname)
 {
     int changed, rc;
@@ -125,6 +128,7 @@ static fmi2Status refresh(hm_instance *inst, const char *fname)
              ? fmi2Discard : fmi2Error;
     hm_log(inst, status, status == fmi2Discard ? HM_LOG_DISCARD : HM_LOG_ERROR, "%s: %s", fname,
            inst->err);
+    if (status == fmi2Error) inst->state = HM_ST_ERROR;
     return status;
 }
 
