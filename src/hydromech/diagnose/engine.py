@@ -52,6 +52,7 @@ AMBIGUITY = 2.0             # criterion difference the data cannot tell apart (B
 BAND_CHANGE = 1.25          # refit when an improved model's band changes by this factor
 SIGNAL_TO_NOISE = 10.0      # the fit band ends where the record's PSD nears its noise floor
 N_FIT = 4                   # candidates fitted after screening, per round
+CHAOS_Z = 3.0               # standard deviations of the chaos' own SSE spread a gain must pass
 VERDICTS = ("consistent", "explained", "improved", "unexplained")
 
 
@@ -358,6 +359,7 @@ class _Comparison:
     f_c: float                  # upper end of the fit band [Hz]
     chaos_full: np.ndarray      # per channel: full-band change with the solver tolerance [SI]
     raw: np.ndarray             # the model's raw simulation of the whole record
+    sse_jitter: float = 0.0     # spread of the judged SSE over realisations of its chaos
 
 
 def _run_raw(problem, values=None, rtol=None):
@@ -408,7 +410,15 @@ def _calibrate(setup: _Setup, problem: fitting.Problem, raw=None, values=None) -
     ratio = float(np.mean([fitting.effective_ratio(sim[:, j] - data[:, j])
                            for j in range(len(out))]))
     p = replace(p, sigma=sigma, n_eff_ratio=ratio, spectra=spec)
-    return _Comparison(p, f_c, chaos_full, raw)
+    # a chaotic model's judged error changes from one realisation of its chaos to the next
+    # (any perturbation, a tolerance or a 0.01 % parameter change, re-draws it): an effect
+    # must pay more than that.  The spread from three realisations, when there is chaos.
+    jitter = 0.0
+    if retuned is not None and np.any(chaos > 0.1 * np.sqrt(band_noise**2 + 1e-300)):
+        third = _run_raw(problem, values, rtol=(problem.rtol or 1e-6) * 0.03)
+        runs = [r for r in (raw, retuned, third) if r is not None]
+        jitter = float(np.std([fitting.sse(p, r, setup.valid) for r in runs], ddof=1))
+    return _Comparison(p, f_c, chaos_full, raw, jitter)
 
 
 # ---- step 3: is the model consistent with the recording? --------------------------------------
@@ -667,9 +677,15 @@ def _round(session, setup, ctx, model: _Model, allowed, tried, k, progress, log)
         e.reason = "explains the judged blocks less well than the chosen effect"
     effect = _effect(c, r, k)
     effect.alternatives = alts
-    if gain < MIN_GAIN or crit_new >= crit_old:
+    # two realisations of chaos differ by sqrt(2) times the spread of one
+    chaos_bar = CHAOS_Z * np.sqrt(2.0) * model.comp.sse_jitter
+    if gain < MIN_GAIN or crit_new >= crit_old or sse_cur - r.sse_valid <= chaos_bar:
         effect.reason = (f"cuts the judged error by {gain:.0%} only (needs {MIN_GAIN:.0%})"
-                         if gain < MIN_GAIN else "does not pay for its parameters")
+                         if gain < MIN_GAIN else "does not pay for its parameters"
+                         if crit_new >= crit_old else
+                         f"its gain ({sse_cur - r.sse_valid:.4g}) is within what the model's "
+                         f"chaos alone changes ({chaos_bar:.4g})")
+        log.append(f"  {c.key}: {effect.reason}")
         return None, None, [effect] + rejected
     new, r = _accept(session, setup, model, c, r, variants[c.key], k, log)
     old_sse, new_sse, per_channel = _whole_record(new, model)
