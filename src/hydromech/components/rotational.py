@@ -6,7 +6,7 @@ the body connected to its flange therefore has flange.tau = -T.
 """
 from __future__ import annotations
 
-from sympy import Eq, Piecewise, sin
+from sympy import Eq, Piecewise, pi, sin
 
 from ..core import Component, Param, RotationalFlange
 
@@ -22,7 +22,8 @@ class Inertia(Component):
         (start values via ``phi0``/``w0`` or set_start)
     Ports: flange (rotational)
     """
-    J = Param(1.0, "kg m2", "moment of inertia", min=0.0, min_inclusive=False)
+    J = Param(1.0, "kg m2", "moment of inertia", min=0.0, min_inclusive=False,
+              fit=(0.3, 3.0))
 
     def __init__(self, name, phi0=0.0, w0=0.0, **params):
         self._phi0, self._w0 = phi0, w0
@@ -68,7 +69,7 @@ class RotationalSpring(TwoFlange):
         phi_rel0 [rad]  unstretched relative angle
     Ports: flange_a, flange_b
     """
-    c = Param(1.0, "N m/rad", "torsional stiffness", min=0.0)
+    c = Param(1.0, "N m/rad", "torsional stiffness", min=0.0, fit=(0.3, 3.0))
     phi_rel0 = Param(0.0, "rad", "unstretched relative angle")
 
     def equations(self):
@@ -82,7 +83,8 @@ class RotationalDamper(TwoFlange):
         d [N m s/rad]   damping coefficient (>= 0)
     Ports: flange_a, flange_b
     """
-    d = Param(0.0, "N m s/rad", "rotational damping coefficient", min=0.0)
+    d = Param(0.0, "N m s/rad", "rotational damping coefficient", min=0.0,
+              fit=(0.1, 10.0))
 
     def equations(self):
         return super().equations() + [Eq(self.tau, self.d * self.der(self.phi_rel))]
@@ -94,8 +96,9 @@ class RotationalSpringDamper(TwoFlange):
     Parameters: c [N m/rad] stiffness, d [N m s/rad] damping, phi_rel0 [rad]
     Ports: flange_a, flange_b
     """
-    c = Param(1.0, "N m/rad", "torsional stiffness", min=0.0)
-    d = Param(0.0, "N m s/rad", "rotational damping coefficient", min=0.0)
+    c = Param(1.0, "N m/rad", "torsional stiffness", min=0.0, fit=(0.3, 3.0))
+    d = Param(0.0, "N m s/rad", "rotational damping coefficient", min=0.0,
+              fit=(0.1, 10.0))
     phi_rel0 = Param(0.0, "rad", "unstretched relative angle")
 
     def equations(self):
@@ -234,6 +237,9 @@ class Pendulum(Component):
     g = Param(9.80665, "m/s2", "gravitational acceleration", min=0.0, min_inclusive=False)
     phi_offset = Param(0.0, "rad", "encoder-zero offset: gravity acts on phi + phi_offset",
                        min=-3.2, max=3.2)
+    #: m and l are measured (known); the encoder zero is uncertain, but as an offset: an
+    #: absolute range on the angle's scale (see hydromech.diagnose.candidates.uncertainty_of)
+    param_fit = {"phi_offset": "offset"}
 
     def setup(self):
         self.flange = self.add_port(RotationalFlange, "flange")
@@ -242,3 +248,37 @@ class Pendulum(Component):
     def equations(self):
         return [Eq(self.T, -self.m * self.g * self.l * sin(self.flange.phi + self.phi_offset)),
                 Eq(self.flange.tau, -self.T)]
+
+
+class Resonator(Component):
+    """A single torsional mode hung on a flange: modal inertia J on a torsion spring-damper
+    tuned to frequency f [Hz] with damping ratio zeta (an unmodelled mode of a shaft, arm or
+    fixture, as seen from the attachment point); the rotational twin of
+    ``translational.Resonator``.
+
+        J th'' = c (phi - th) + d (phi' - th'),   c = J (2 pi f)^2,   d = 2 zeta J (2 pi f)
+
+    with phi = flange.phi; the flange carries the spring-damper torque.
+
+    Parameters: J [kg m2] modal inertia (> 0), f [Hz] natural frequency (> 0), zeta [-]
+        damping ratio (>= 0)
+    Variables: th [rad], w [rad/s] angle and angular velocity of the modal inertia
+    Ports: flange
+    """
+    J = Param(1.0, "kg m2", "modal inertia", min=0.0, min_inclusive=False, fit=(0.3, 3.0))
+    f = Param(50.0, "Hz", "natural frequency", min=0.0, min_inclusive=False, fit=(0.5, 2.0))
+    zeta = Param(0.02, "", "damping ratio", min=0.0, fit=(0.1, 10.0))
+
+    def setup(self):
+        self.flange = self.add_port(RotationalFlange, "flange")
+        self.th = self.variable("th", "rad", "angle of the modal inertia", nominal=1.0)
+        self.w = self.variable("w", "rad/s", "angular velocity of the modal inertia",
+                               nominal=1.0)
+
+    def equations(self):
+        w = 2 * pi * self.f
+        phi, dphi = self.flange.phi, self.der(self.flange.phi)
+        torque = self.J * w**2 * (phi - self.th) + 2 * self.zeta * self.J * w * (dphi - self.w)
+        return [Eq(self.der(self.th), self.w),
+                Eq(self.J * self.der(self.w), torque),
+                Eq(self.flange.tau, torque)]

@@ -340,6 +340,32 @@ class TransportDelay(Component):
         return controllable_canonical(self.u.v, self.y.v, self.x, a, b, w0)
 
 
+class SecondOrder(Component):
+    """Second-order low-pass y = w^2 / (s^2 + 2 zeta w s + w^2) u, w = 2 pi f: unit static
+    gain, a resonance of height ~1 / (2 zeta) at f for a light damping (a lightly damped mode
+    seen in a signal path).  f and zeta are parameters (unlike a TransferFunction's
+    coefficients), realised with the scaled states x_1 = y, x_2 = y' / w:
+
+        x_1' = w x_2,   x_2' = w (u - x_1 - 2 zeta x_2),   y = x_1.
+
+    States start at zero.  Parameters: f [Hz] natural frequency (> 0), zeta [-] damping
+    ratio (>= 0).  Ports: u, y.  Variables: x_1, x_2 (scaled states)"""
+    f = Param(1.0, "Hz", "natural frequency", min=0.0, min_inclusive=False, fit=(0.5, 2.0))
+    zeta = Param(0.05, "", "damping ratio", min=0.0, fit=(0.1, 10.0))
+
+    def setup(self):
+        self.u = self.input("u")
+        self.y = self.output("y")
+        self.x = [self.variable(f"x_{k}", "", f"scaled state {k}") for k in (1, 2)]
+
+    def equations(self):
+        w = 2 * pi * self.f
+        x1, x2 = self.x
+        return [Eq(der(x1), w * x2),
+                Eq(der(x2), w * (self.u.v - x1 - 2 * self.zeta * x2)),
+                Eq(self.y.v, x1)]
+
+
 # ---- controllers --------------------------------------------------------------------------
 class _Controller(Component):
     """Partial model: the control error e [V] is the input u (``error_input=True``, default) or

@@ -26,8 +26,9 @@ play                   a tr.Play between each ForceSensor flange and the rest of
                        connection set (either side; a Mass is given to a side left without
                        inertia, see PLAY_SIDE_MASS); an existing Play: its gap refitted
 friction               Coulomb + viscous friction to ground at every mechanical place (a
-                       connection set with a body, a drive, or a ForceSensor flange, not
-                       rigidly fixed); an existing Stribeck friction there: refitted
+                       translational or rotational connection set with a body, a drive, or
+                       a force / torque sensor flange, not rigidly fixed); an existing
+                       Stribeck friction there: refitted
 friction_asymmetric    the same with its own level per sliding direction; an existing
                        StribeckFriction: replaced by AsymmetricStribeckFriction
 dead_time              a sg.TransportDelay in each signal connection on a path from a recorded
@@ -39,9 +40,14 @@ entrained_air          a DoubleActingCylinder replaced by an EntrainedAirCylinde
 leakage                the cross-piston leakage C_leak of each cylinder
 valve_underlap         the null-position land area A_leak of each servo valve
 supply_sag             a line resistance and a volume between a PressureSource and a valve
-structural_mode        a tr.Resonator on each flange of a ModalStructure
-parameter              every parameter declared uncertain (``Param(fit=...)``), and the
-                       coefficients of every TransferFunction (see FittableTransferFunction)
+structural_mode        a tr.Resonator on each flange of a ModalStructure; the domain's
+                       Resonator (tr / ro) at every other mechanical place with inertia; in a
+                       model without mechanical places a sg.SecondOrder after the signal
+                       block driving each recorded output
+parameter              every parameter declared uncertain (``Param(fit=...)``; an offset
+                       declared ``param_fit = {name: "offset"}`` within +- its channel's
+                       spread), and the coefficients of every TransferFunction (see
+                       FittableTransferFunction)
 sensor_gain            each recorded output multiplied by a fitted factor (a calibration
                        error; a separate effect from ``gain``, which acts on a command)
 =====================  ========================================================================
@@ -64,6 +70,7 @@ import sympy as sp
 
 from ..compiler.connections import connection_graph
 from ..components import hydraulic as hy
+from ..components import rotational as ro
 from ..components import signal as sg
 from ..components import structure as st
 from ..components import translational as tr
@@ -315,11 +322,17 @@ def _force_from_data(system: System, ctx: Context) -> float | None:
     areas += [c.params["A"].value for c in _of_type(system, hy.Piston)]
     if p and areas:
         return max(p) * max(areas)
+    return _commanded(system, ctx, [f.f for f in _of_type(system, tr.Force)])
+
+
+def _commanded(system: System, ctx: Context, ports) -> float | None:
+    """The largest recorded spread that reaches one of the signal inputs ``ports`` (a
+    source's command) through Gain blocks, times those gains; None when none does."""
     known = _recorded_symbol_scale(system, ctx)
     drivers = _signal_drivers(system)
     est = []
-    for force in _of_type(system, tr.Force):
-        factor, port, seen = 1.0, force.f, set()
+    for port in ports:
+        factor, seen = 1.0, set()
         while port is not None and port not in seen:
             seen.add(port)
             src = drivers.get(port)
@@ -349,6 +362,59 @@ def force_scale(system: System, ctx: Context) -> float:
                for p in c.flanges.values()]
     if masses:
         return max(masses) * displacement_scale(system, ctx) * (2 * math.pi * fm) ** 2
+    return 1.0
+
+
+def angle_scale(system: System, ctx: Context) -> float:
+    """Typical rotation [rad]: the largest spread of a recorded angle channel; else an angular
+    speed channel's over the middle frequency, or an angular acceleration channel's over its
+    square; else 1 rad."""
+    x = _channels(ctx, "rad")
+    if x:
+        return max(x)
+    w = 2 * math.pi * frequency_scale(ctx)[1]
+    v = _channels(ctx, "rad/s")
+    if v:
+        return max(v) / w
+    a = _channels(ctx, "rad/s2")
+    return max(a) / w**2 if a else 1.0
+
+
+def angular_speed_scale(system: System, ctx: Context) -> tuple[float, float]:
+    """(slow, typical) angular speed [rad/s] (the rotational velocity_scale): the angle scale
+    turned once over the record, and at the middle frequency (or a recorded angular speed
+    channel's spread)."""
+    x = angle_scale(system, ctx)
+    f0, fm, _ = frequency_scale(ctx)
+    v = _channels(ctx, "rad/s")
+    typical = max(v) if v else 2 * math.pi * fm * x
+    return min(2 * math.pi * f0 * x, typical), typical
+
+
+def torque_scale(system: System, ctx: Context) -> float:
+    """Typical torque [N m] in the rotational mechanics (the rotational force_scale): the
+    largest spread of a torque channel ('N m'); else the recorded signal that commands a
+    Torque source through gains, times those gains; else the model's restoring torques at the
+    angle scale (a pendulum's m g l, a torsion spring's c times the angle); else the largest
+    inertia times the angle scale accelerated at the middle frequency; 1 N m without any."""
+    T = _channels(ctx, "N m")
+    if T:
+        return max(T)
+    T = _commanded(system, ctx, [c.tau for c in _of_type(system, ro.Torque)])
+    if T:
+        return T
+    x = angle_scale(system, ctx)
+    restoring = [c.params["m"].value * c.params["g"].value * c.params["l"].value
+                 for c in _of_type(system, ro.Pendulum)]
+    restoring += [c.params["c"].value * x for c in system.components.values()
+                  if isinstance(c, (ro.RotationalSpring, ro.RotationalSpringDamper))
+                  and c.params["c"].value > 0]
+    if restoring:
+        return max(restoring)
+    _, fm, _ = frequency_scale(ctx)
+    inertias = [c.params["J"].value for c in _of_type(system, ro.Inertia)]
+    if inertias:
+        return max(inertias) * x * (2 * math.pi * fm) ** 2
     return 1.0
 
 
@@ -405,28 +471,66 @@ def _apparent_mass(structure: st.ModalStructure, flange) -> float:
 def _is_body(connector) -> bool:
     o = connector.owner
     return isinstance(o, (tr.Mass, st.ModalStructure, tr.Resonator, hy.DoubleActingCylinder,
-                          hy.Piston))
+                          hy.Piston, ro.Inertia, ro.Resonator))
 
 
 def _has_inertia(connector) -> bool:
     o = connector.owner
     return isinstance(o, (tr.Mass, st.ModalStructure, tr.Resonator, tr.PositionSource,
-                          tr.Fixed))
+                          tr.Fixed, ro.Inertia, ro.Resonator, ro.Fixed))
 
 
 def _inertia(connector) -> float:
+    """Mass [kg] or moment of inertia [kg m2] the owner of ``connector`` puts there."""
     o = connector.owner
     if isinstance(o, (tr.Mass, tr.Resonator)):
         return o.params["m"].value
+    if isinstance(o, (ro.Inertia, ro.Resonator)):
+        return o.params["J"].value
     if isinstance(o, st.ModalStructure):
         return _apparent_mass(o, connector)
     return 0.0
+
+
+@dataclass(frozen=True)
+class Domain:
+    """What the library uses in one mechanical domain: the ground, the friction and the
+    resonator it adds, the drives and sensors it recognises, the components that tie two
+    flanges rigidly, and the units its effects show in."""
+    fixed: type
+    friction: type
+    resonator: type
+    drives: tuple
+    force_sensors: tuple
+    motion_sensors: tuple
+    rigid: tuple
+    frictions: tuple
+    units: tuple
+    inertia_param: str
+    inertia_unit: str
+
+
+#: the mechanical domains by connector domain name
+DOMAINS = {
+    "translational": Domain(tr.Fixed, tr.CoulombFriction, tr.Resonator,
+                            (tr.Force, tr.PositionSource), (tr.ForceSensor,),
+                            (tr.PositionSensor, tr.VelocitySensor, tr.RelativePositionSensor),
+                            (tr.ForceSensor, tr.Lever),
+                            (tr.StribeckFriction, tr.AsymmetricStribeckFriction,
+                             tr.CoulombFriction), ("m", "N", "Pa"), "m", "kg"),
+    "rotational": Domain(ro.Fixed, ro.CoulombFriction, ro.Resonator, (ro.Torque,),
+                         (ro.TorqueSensor,), (ro.AngleSensor, ro.SpeedSensor),
+                         (ro.TorqueSensor,), (ro.CoulombFriction,),
+                         ("rad", "rad/s", "rad/s2", "N m"), "J", "kg m2"),
+}
 
 
 def _rigid_group(system, connector, g=None) -> set:
     """The connectors rigidly tied to ``connector``: its connection set and, through every
     ForceSensor and Lever (which tie the positions of their two flanges), the sets beyond."""
     g = g if g is not None else _graph(system)
+    dom = connector.domain
+    rigid = DOMAINS[dom].rigid if dom in DOMAINS else ()
     group, todo = set(), [connector]
     while todo:
         c = todo.pop()
@@ -435,17 +539,16 @@ def _rigid_group(system, connector, g=None) -> set:
         cset = nx.node_connected_component(g, c)
         group |= cset
         for m in cset:
-            if isinstance(m.owner, (tr.ForceSensor, tr.Lever)):
+            if isinstance(m.owner, rigid):
                 todo += [p for p in m.owner.ports.values()
-                         if p.domain == "translational" and p not in group]
+                         if p.domain == dom and p not in group]
     return group
 
 
 def _frictions_in(cset):
     """The friction elements with a flange in connection set ``cset``."""
-    return [c.owner for c in cset
-            if isinstance(c.owner, (tr.StribeckFriction, tr.AsymmetricStribeckFriction,
-                                    tr.CoulombFriction))]
+    frictions = tuple(f for d in DOMAINS.values() for f in d.frictions)
+    return [c.owner for c in cset if isinstance(c.owner, frictions)]
 
 
 @dataclass
@@ -455,42 +558,55 @@ class Place:
     rep: object
     members: set
     name: str
+    domain: str = "translational"
+    group: set = field(default_factory=set)    # its rigid group (see _rigid_group)
+
+    @property
+    def kind(self) -> Domain:
+        return DOMAINS[self.domain]
+
+    @property
+    def inertia(self) -> float:
+        """Mass [kg] / moment of inertia [kg m2] of the rigid group (0: none stated)."""
+        return float(sum(_inertia(c) for c in self.group))
 
 
 def mechanical_places(system: System) -> list[Place]:
-    """Every translational connection set that holds a body with inertia (Mass, structure,
-    cylinder rod, piston), or a Force/PositionSource, or a ForceSensor flange (both sides of
-    every sensor), whose rigid group (see _rigid_group) has inertia or a prescribed motion
-    and no Fixed (a rigidly fixed set cannot slide)."""
+    """Every translational or rotational connection set that holds a body with inertia
+    (Mass, structure, cylinder rod, piston; Inertia), or a drive (Force/PositionSource;
+    Torque), or a force/torque sensor flange (both sides of every sensor), whose rigid group
+    (see _rigid_group) has inertia or a prescribed motion and no Fixed of its domain (a
+    rigidly fixed set cannot move)."""
     g = _graph(system)
     seen, out = set(), []
     for comp in system.components.values():
         for port in comp.ports.values():
-            if port.domain != "translational" or port in seen:
+            if port.domain not in DOMAINS or port in seen:
                 continue
+            dom = DOMAINS[port.domain]
             cset = nx.node_connected_component(g, port)
             seen |= cset
 
-            def rank(c):
+            def rank(c, dom=dom):
                 if _is_body(c):
                     return 0
-                if isinstance(c.owner, (tr.Force, tr.PositionSource)):
+                if isinstance(c.owner, dom.drives):
                     return 1
-                if isinstance(c.owner, tr.ForceSensor):
+                if isinstance(c.owner, dom.force_sensors):
                     return 2
                 return 9
             ranked = sorted(cset, key=lambda c: (rank(c), c.full_name))
             if rank(ranked[0]) == 9:
                 continue
             group = _rigid_group(system, port, g)
-            if any(isinstance(c.owner, tr.Fixed) for c in group):
+            if any(isinstance(c.owner, dom.fixed) for c in group):
                 continue
             if not any(_has_inertia(c) for c in group):
                 continue
             rep = ranked[0]
-            flanges = [p for p in rep.owner.ports.values() if p.domain == "translational"]
+            flanges = [p for p in rep.owner.ports.values() if p.domain == port.domain]
             name = rep.owner.name if len(flanges) == 1 else rep.full_name
-            out.append(Place(rep, cset, name))
+            out.append(Place(rep, cset, name, port.domain, group))
     return out
 
 
@@ -694,20 +810,30 @@ def _give_inertia(s: System, play_elem) -> None:
 
 @effect("friction", "friction_asymmetric")
 def friction(system: System, ctx: Context) -> list[Candidate]:
-    """Friction to ground at every mechanical place (see mechanical_places): Coulomb levels
-    F_c [N] on the force scale F (1e-4 F .. 10 F from 0.1 F), viscous F_v [N s/m] on F over
-    the typical speed; an existing Stribeck-type friction there is refitted (complexity 0)
-    and a symmetric one offered as asymmetric.  Added friction is a tr.CoulombFriction
-    between a new Fixed (flange_a) and the place (flange_b)."""
-    F = force_scale(system, ctx)
-    v_slow, v_typ = velocity_scale(system, ctx)
-    Fv_range = (1e-4 * F / v_typ, 10 * F / max(v_slow, 1e-300), 0.1 * F / v_typ)
+    """Friction to ground at every mechanical place (see mechanical_places), translational
+    or rotational: Coulomb levels on the force (torque) scale F (force_scale, torque_scale;
+    1e-4 F .. 10 F from 0.1 F), viscous coefficient on F over the typical (angular) speed;
+    an existing Stribeck-type friction there is refitted (complexity 0) and a symmetric one
+    offered as asymmetric.  Added friction is the domain's CoulombFriction (tr: F_c_pos,
+    F_c_neg [N], F_v [N s/m]; ro: tau_c_pos, tau_c_neg [N m], d_v [N m s/rad]) between a new
+    Fixed of the domain (flange_a) and the place (flange_b)."""
+    places = mechanical_places(system)
+    scales = {}
+    if any(p.domain == "translational" for p in places):
+        scales["translational"] = (force_scale(system, ctx), velocity_scale(system, ctx),
+                                   ("F_c_pos", "F_c_neg", "F_v"))
+    if any(p.domain == "rotational" for p in places):
+        scales["rotational"] = (torque_scale(system, ctx), angular_speed_scale(system, ctx),
+                                ("tau_c_pos", "tau_c_neg", "d_v"))
     out = []
     sig = ("velocity reversal",)
-    units = ("m", "N", "Pa")
-    for place in mechanical_places(system):
+    for place in places:
+        F, (v_slow, v_typ), (kp, kn, kv) = scales[place.domain]
+        dom = place.kind
+        Fv_range = (1e-4 * F / v_typ, 10 * F / max(v_slow, 1e-300), 0.1 * F / v_typ)
+        units = dom.units
         existing = _frictions_in(place.members)
-        user = [f for f in existing if not isinstance(f, tr.CoulombFriction)]
+        user = [f for f in existing if not isinstance(f, dom.friction)]
         if user:
             out += _refit_friction(user[0], F, Fv_range, sig, units)
             continue
@@ -716,30 +842,32 @@ def friction(system: System, ctx: Context) -> list[Candidate]:
         name = f"friction_{_slug(place.name)}"
         rep = place.rep
 
-        def build(s, rep=_ref(rep), name=name):
+        def build(s, rep=_ref(rep), name=name, dom=dom):
             s = s.copy()
-            ground = s.add(tr.Fixed(f"{name}_ground"))
-            f = s.add(tr.CoulombFriction(name))
+            ground = s.add(dom.fixed(f"{name}_ground"))
+            f = s.add(dom.friction(name))
             s.connect(ground.flange, f.flange_a)
             s.connect(f.flange_b, s._resolve(rep))
             return s
         lo, hi, x0 = _levels(F)
-        fv = FitParam(f"{name}.F_v", *Fv_range, limit=(0.0, INF))
-        pos = FitParam(f"{name}.F_c_pos", lo, hi, x0, limit=(0.0, INF))
-        neg = FitParam(f"{name}.F_c_neg", lo, hi, x0, limit=(0.0, INF))
+        fv = FitParam(f"{name}.{kv}", *Fv_range, limit=(0.0, INF))
+        pos = FitParam(f"{name}.{kp}", lo, hi, x0, limit=(0.0, INF))
+        neg = FitParam(f"{name}.{kn}", lo, hi, x0, limit=(0.0, INF))
         out.append(Candidate(
-            "friction", place.name, f"friction on '{place.name}' (seals, guides, contact) is "
-            "missing", [pos, fv], build,
-            lambda v, n=name: {"coulomb": v[f"{n}.F_c_pos"], "breakaway": v[f"{n}.F_c_pos"],
-                               "viscous": v[f"{n}.F_v"]}, sig, units,
-            tie={f"{name}.F_c_neg": f"{name}.F_c_pos"}, adds=name))
+            "friction", place.name, f"friction on '{place.name}' (seals, guides, bearings, "
+            "contact) is missing", [pos, fv], build,
+            lambda v, n=name, kp=kp, kv=kv: {"coulomb": v[f"{n}.{kp}"],
+                                             "breakaway": v[f"{n}.{kp}"],
+                                             "viscous": v[f"{n}.{kv}"]}, sig, units,
+            tie={f"{name}.{kn}": f"{name}.{kp}"}, adds=name))
         out.append(Candidate(
             "friction_asymmetric", place.name, f"friction on '{place.name}', different in "
-            "the two sliding directions, is missing", [pos, neg, fv], build,
-            lambda v, n=name: {"coulomb_pos": v[f"{n}.F_c_pos"],
-                               "coulomb_neg": v[f"{n}.F_c_neg"], "viscous": v[f"{n}.F_v"]},
+            "the two directions of motion, is missing", [pos, neg, fv], build,
+            lambda v, n=name, kp=kp, kn=kn, kv=kv: {"coulomb_pos": v[f"{n}.{kp}"],
+                                                    "coulomb_neg": v[f"{n}.{kn}"],
+                                                    "viscous": v[f"{n}.{kv}"]},
             sig, units, complexity=2, adds=name,
-            equal_when_simpler=(f"{name}.F_c_pos", f"{name}.F_c_neg")))
+            equal_when_simpler=(f"{name}.{kp}", f"{name}.{kn}")))
     return out
 
 
@@ -1020,36 +1148,151 @@ def supply_sag(system: System, ctx: Context) -> list[Candidate]:
     return out
 
 
+def _free_name(system: System, base: str) -> tuple[str, int]:
+    """(name, k): ``base`` if no component of ``system`` has it (k = 1), else the first free
+    ``base_k``, k = 2, 3, ... (a second mode at the same place in a later round)."""
+    if base not in system.components:
+        return base, 1
+    k = 2
+    while f"{base}_{k}" in system.components:
+        k += 1
+    return f"{base}_{k}", k
+
+
+def mode_range(ctx: Context) -> tuple[float, float, float]:
+    """(lower, upper, initial) frequency [Hz] of an unmodelled mode: from a few (4) cycles
+    per record to 0.4 / dt (below the fit grid's Nyquist frequency), from their geometric
+    mean."""
+    lo, hi = 4.0 / ctx.duration, 0.4 / ctx.dt
+    hi = max(hi, 10 * lo)
+    return lo, hi, math.sqrt(lo * hi)
+
+
+#: damping ratio of an added mode: (lower, upper, initial), and its physical limit
+MODE_ZETA = (1e-3, 0.5, 0.05)
+MODE_ZETA_LIMIT = (0.0, 2.0)
+
+
+def _mode(where, description, name, k, f_rng, params_extra, build, units, extra_keys):
+    """The structural_mode Candidate (the k-th mode added at ``where``)."""
+    f_lo, f_hi, f0 = f_rng
+    z_lo, z_hi, z0 = MODE_ZETA
+    params = [FitParam(f"{name}.f", f_lo, f_hi, f0, limit=(0.0, INF)),
+              FitParam(f"{name}.zeta", z_lo, z_hi, z0, limit=MODE_ZETA_LIMIT)] + params_extra
+
+    def translate(val, n=name, extra=extra_keys):
+        out = {"frequency": val[f"{n}.f"], "damping": val[f"{n}.zeta"]}
+        out.update({label: val[f"{n}.{key}"] for key, label in extra})
+        return out
+    return Candidate(
+        "structural_mode", where if k == 1 else f"{where} #{k}",
+        description if k == 1 else f"{description} (mode {k} there)", params, build,
+        translate, (), units, complexity=2, adds=name, rough=True)
+
+
 @effect("structural_mode")
 def structural_mode(system: System, ctx: Context) -> list[Candidate]:
-    """An unmodelled mode (tr.Resonator) on every flange of a ModalStructure: frequency f
-    [Hz] between a few cycles per record and 0.4 / dt, from the geometric mean of the two;
-    modal mass from 2e-3 to 10 times the structure's driving-point mass there, from 0.2
-    times; damping ratio 1e-3 .. 0.5."""
+    """An unmodelled mode wherever one can hide, frequency f [Hz] in mode_range (a few cycles
+    per record .. 0.4 / dt, from their geometric mean), damping ratio 1e-3 .. 0.5 from 0.05
+    (screened densely in f: ``rough``):
+
+    * a tr.Resonator on every flange of a ModalStructure, modal mass 2e-3 .. 10 times the
+      structure's driving-point mass there, from 0.2 times;
+    * the domain's Resonator (tr.Resonator, mass m; ro.Resonator, inertia J) at every other
+      mechanical place (see mechanical_places) whose rigid group has a stated inertia,
+      modal mass / inertia 2e-3 .. 10 times that inertia, from 0.2 times;
+    * in a model without mechanical places, a sg.SecondOrder (w^2 / (s^2 + 2 zeta w s +
+      w^2)) in series after the signal block that drives each recorded output (everything
+      that block fed, the output included, is fed through it).
+
+    A mode already added at a place is refitted through its parameters; a further one there
+    gets the next free name (mode_x, mode_x_2, ...) and the component ``place #k``."""
     out = []
-    f_lo, _, f_hi = 4.0 / ctx.duration, None, 0.4 / ctx.dt
+    f_rng = mode_range(ctx)
+    f0 = f_rng[2]
+    in_structure = set()
     for structure in _of_type(system, st.ModalStructure):
-        f0 = math.sqrt(f_lo * f_hi)
         for port in structure.flanges.values():
             where = port.full_name
+            in_structure |= _connection_set(system, port)
             m_app = _apparent_mass(structure, port)
-            name = f"mode_{_slug(where)}"
+            name, k = _free_name(system, f"mode_{_slug(where)}")
 
             def build(s, where=where, name=name, m=0.2 * m_app, f=f0):
                 s = s.copy()
-                r = s.add(tr.Resonator(name, m=m, f=f, zeta=0.05))
+                r = s.add(tr.Resonator(name, m=m, f=f, zeta=MODE_ZETA[2]))
                 s.connect(r.flange, s._resolve(where))
                 return s
-            out.append(Candidate(
-                "structural_mode", where, f"an unmodelled structural mode at {where}",
-                [FitParam(f"{name}.f", f_lo, f_hi, f0, limit=(0.0, INF)),
-                 FitParam(f"{name}.zeta", 1e-3, 0.5, 0.05, limit=(0.0, 2.0)),
-                 FitParam(f"{name}.m", 2e-3 * m_app, 10 * m_app, 0.2 * m_app,
-                          limit=(0.0, INF))], build,
-                lambda val, n=name: {"frequency": val[f"{n}.f"], "damping": val[f"{n}.zeta"],
-                                     "modal_mass": val[f"{n}.m"]}, (), ("N", "m"),
-                complexity=2, adds=name))
+            out.append(_mode(where, f"an unmodelled structural mode at {where}", name, k,
+                             f_rng, [FitParam(f"{name}.m", 2e-3 * m_app, 10 * m_app,
+                                              0.2 * m_app, limit=(0.0, INF))],
+                             build, ("N", "m"), (("m", "modal_mass"),)))
+    places = mechanical_places(system)
+    for place in places:
+        if place.members & in_structure:
+            continue
+        own = [c for c in place.group if isinstance(c.owner, place.kind.resonator)]
+        inertia = place.inertia - sum(_inertia(c) for c in own)
+        if not inertia > 0:
+            continue
+        dom = place.kind
+        key, unit = dom.inertia_param, dom.inertia_unit
+        name, k = _free_name(system, f"mode_{_slug(place.name)}")
+
+        def build_place(s, rep=_ref(place.rep), name=name, m=0.2 * inertia, dom=dom, key=key):
+            s = s.copy()
+            r = s.add(dom.resonator(name, f=f0, zeta=MODE_ZETA[2], **{key: m}))
+            s.connect(r.flange, s._resolve(rep))
+            return s
+        what = "mass" if place.domain == "translational" else "inertia"
+        out.append(_mode(place.name, f"an unmodelled {place.domain} mode (a {what} on a "
+                         f"spring-damper) at '{place.name}'", name, k, f_rng,
+                         [FitParam(f"{name}.{key}", 2e-3 * inertia, 10 * inertia,
+                                   0.2 * inertia, limit=(0.0, INF))],
+                         build_place, dom.units, ((key, f"modal_{what}"),)))
+    if places or in_structure:
+        return out
+    for ch in ctx.outputs:
+        driver = _output_driver(system, ch)
+        if driver is None:
+            continue
+        where = _ref(driver)
+        name, k = _free_name(system, f"mode_{_slug(ch)}")
+
+        def build_signal(s, ch=ch, drv=where, name=name):
+            s = s.copy()
+            d = s._resolve(drv)
+            partners = s.connections_of(d)
+            for other in partners:
+                s.disconnect(d, other)
+            m = s.add(sg.SecondOrder(name, f=f0, zeta=MODE_ZETA[2]))
+            s.connect(d, m.u)
+            for other in partners:
+                s.connect(m.y, other)
+            info, expr = s.outputs[ch]
+            s.outputs[ch] = (info, expr.subs(d.v, m.y.v))
+            return s
+        out.append(_mode(where, f"an unmodelled lightly damped mode in the signal path "
+                         f"after '{driver.owner.name}' (seen in {ch})", name, k, f_rng, [],
+                         build_signal, (ctx.units.get(ch, ""),), ()))
     return out
+
+
+def _output_driver(system: System, channel: str):
+    """The signal output (RealOutput of a signal block) that recorded output ``channel``
+    reads (its expression contains that output's variable), or None."""
+    if channel not in system.outputs:
+        return None
+    free = system.outputs[channel][1].free_symbols
+    for comp in system.components.values():
+        if not _is_signal_block(comp) or not any(
+                isinstance(p, RealInput) and not isinstance(p, RealOutput)
+                for p in comp.ports.values()):
+            continue                   # a source (an added offset's Constant) drives nothing
+        for port in comp.ports.values():
+            if isinstance(port, RealOutput) and port.v in free:
+                return port
+    return None
 
 
 # ---- model parameters -------------------------------------------------------------------------
@@ -1084,11 +1327,13 @@ class FittableTransferFunction(sg.TransferFunction):
         return sg.controllable_canonical(self.u.v, self.y.v, self.x, a, b, self.w0)
 
 
-def uncertainty_of(comp, pname: str) -> tuple[float, float] | None:
+def uncertainty_of(comp, pname: str) -> tuple[float, float] | str | None:
     """The (lo_factor, hi_factor) a component declares for parameter ``pname`` [-]: its
-    ``param_fit`` entry (parameters made at construction), else the class's
-    ``Param(fit=...)`` (a per-mode ``zeta_3`` takes the declaration of ``zeta``); None when
-    the value is known."""
+    ``param_fit`` entry (parameters made at construction, or a class-level dict), else the
+    class's ``Param(fit=...)`` (a per-mode ``zeta_3`` takes the declaration of ``zeta``); None
+    when the value is known.  ``"offset"`` (a ``param_fit`` entry): the parameter is a zero
+    point (an encoder zero, a mounting angle), uncertain by an absolute amount rather than a
+    factor; see OFFSET_RANGE."""
     own = getattr(comp, "param_fit", None) or {}
     if pname in own:
         return own[pname]
@@ -1098,21 +1343,54 @@ def uncertainty_of(comp, pname: str) -> tuple[float, float] | None:
     return decl[pname].fit if pname in decl else None
 
 
+#: range of an offset parameter (uncertainty "offset"): its value +- this many times the
+#: spread of the recorded channels of its unit (limit +- 10 times, within its min/max)
+OFFSET_RANGE = 1.0
+
+
+def _offset(full: str, info, ctx: Context) -> FitParam | None:
+    """The linear FitParam of an offset parameter: value +- OFFSET_RANGE times the largest
+    spread of a recorded output of the parameter's unit (None when none is recorded)."""
+    spread = _channels(ctx, info.unit)
+    if not spread:
+        return None
+    S, v0 = max(spread), info.value
+    lo, hi = v0 - OFFSET_RANGE * S, v0 + OFFSET_RANGE * S
+    llo, lhi = v0 - 10 * OFFSET_RANGE * S, v0 + 10 * OFFSET_RANGE * S
+    if info.min is not None:
+        lo, llo = max(lo, info.min), max(llo, info.min)
+    if info.max is not None:
+        hi, lhi = min(hi, info.max), min(lhi, info.max)
+    if not lo < hi:
+        return None
+    return FitParam(full, lo, hi, float(np.clip(v0, lo, hi)), log=False, limit=(llo, lhi))
+
+
 @effect("parameter")
 def parameter(system: System, ctx: Context) -> list[Candidate]:
     """A refit (complexity 0) of every parameter a component declares uncertain
     (uncertainty_of), within its factor range clipped to the parameter's min/max, which are
-    its limit; parameters at zero are skipped.  Every plain TransferFunction gets one
-    candidate fitting its nonzero coefficients together, by becoming a
-    FittableTransferFunction (whose coefficients are then ordinary uncertain parameters)."""
+    its limit; parameters at zero are skipped.  An offset parameter (uncertainty "offset",
+    zero or not) is fitted linearly within +- the spread of the recorded channels of its
+    unit (see _offset).  Every plain TransferFunction gets one candidate fitting its nonzero
+    coefficients together, by becoming a FittableTransferFunction (whose coefficients are
+    then ordinary uncertain parameters)."""
     out = []
     for comp in system.components.values():
         for pname, info in comp.params.items():
             fit = uncertainty_of(comp, pname)
             v0 = info.value
+            full = f"{comp.name}.{pname}"
+            if fit == "offset":
+                p = _offset(full, info, ctx)
+                if p is not None:
+                    out.append(Candidate(
+                        "parameter", full, f"offset {full} = {v0:g} {info.unit} is off".rstrip(),
+                        [p], None, lambda v, full=full: {"name": full, "value": v[full]}, (),
+                        (info.unit,), complexity=0))
+                continue
             if fit is None or v0 == 0:
                 continue
-            full = f"{comp.name}.{pname}"
             lim = (info.min if info.min is not None else (0.0 if v0 > 0 else -INF),
                    info.max if info.max is not None else (INF if v0 > 0 else 0.0))
             p = _relative(full, v0, fit[0], fit[1], limit=lim, clip=(info.min, info.max))
