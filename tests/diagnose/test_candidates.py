@@ -6,6 +6,7 @@ import inspect
 import pytest
 
 from hydromech import System
+from hydromech.components import rotational as ro
 from hydromech.components import signal as sg
 from hydromech.components import translational as tr
 from hydromech.diagnose import candidates as cd
@@ -241,3 +242,139 @@ def test_every_built_candidate_compiles(model):
             assert p.lower < p.upper and p.lower <= p.initial <= p.upper, (c.key, p)
         if c.build is not None:
             c.build(s).compile()
+
+
+# ---- rotational domain, modes ------------------------------------------------------------------
+def pendulum_model(offset=0.0):
+    """A free-swinging pendulum: Inertia + gravity (Pendulum) + encoder, no friction."""
+    s = System("swing")
+    body = s.add(ro.Inertia("body", J=6.5e-3, phi0=-0.9))
+    grav = s.add(ro.Pendulum("gravity", m=0.49, l=0.1, phi_offset=offset))
+    enc = s.add(ro.AngleSensor("encoder"))
+    s.connect(body.flange, grav.flange, enc.flange)
+    s.add_output("phi", enc.y, unit="rad")
+    return s
+
+
+def test_rotational_place_gets_friction_parameters_and_a_mode():
+    s = pendulum_model()
+    ctx = ctx_for(s, {"phi": 0.4}, duration=2.5, dt=3.5e-3)
+    cands = by_key(candidates_for(s, ctx))
+    fr = cands["friction:body"]
+    assert [p.name for p in fr.params] == ["friction_body.tau_c_pos", "friction_body.d_v"]
+    built = fr.build(s)
+    added = built[fr.adds]
+    assert isinstance(added, ro.CoulombFriction)
+    assert built["body"].flange in cd._connection_set(built, added.flange_b)
+    assert any(isinstance(c.owner, ro.Fixed) for c in cd._connection_set(built, added.flange_a))
+    # torque scale from the model's restoring torque m g l (no torque channel, no drive)
+    T = 0.49 * 9.80665 * 0.1
+    assert cd.torque_scale(s, ctx) == pytest.approx(T)
+    assert fr.params[0].lower == pytest.approx(1e-4 * T) and fr.params[0].upper == \
+        pytest.approx(10 * T)
+    asym = cands["friction_asymmetric:body"]
+    assert asym.equal_when_simpler == ("friction_body.tau_c_pos", "friction_body.tau_c_neg")
+    # the (armature-including) inertia is uncertain by a factor, the encoder zero absolutely
+    J = cands["parameter:body.J"].params[0]
+    assert (J.lower, J.upper) == pytest.approx((0.3 * 6.5e-3, 3 * 6.5e-3)) and J.log
+    off = cands["parameter:gravity.phi_offset"].params[0]
+    assert not off.log and (off.lower, off.initial, off.upper) == pytest.approx((-0.4, 0, 0.4))
+    assert "parameter:gravity.m" not in cands and "parameter:gravity.l" not in cands
+    # a torsional mode: modal inertia relative to the body's, frequency from the record
+    mode = cands["structural_mode:body"]
+    f = mode.params[0]
+    assert (f.lower, f.upper) == pytest.approx((4 / 2.5, 0.4 / 3.5e-3))
+    assert mode.params[2].name == "mode_body.J"
+    assert mode.params[2].initial == pytest.approx(0.2 * 6.5e-3)
+    assert isinstance(mode.build(s)[mode.adds], ro.Resonator)
+    for c in cands.values():
+        for p in c.params:
+            assert p.lower < p.upper and p.lower <= p.initial <= p.upper, (c.key, p)
+        if c.build is not None:
+            c.build(s).compile()
+
+
+def test_offset_parameter_range_is_absolute_and_follows_the_channel():
+    s = pendulum_model(offset=0.02)
+    for spread in (0.1, 1.0):
+        off = by_key(candidates_for(s, ctx_for(s, {"phi": spread})))[
+            "parameter:gravity.phi_offset"].params[0]
+        assert (off.lower, off.initial, off.upper) == pytest.approx(
+            (0.02 - spread, 0.02, 0.02 + spread))
+        assert off.limit[0] >= -3.2 and off.limit[1] <= 3.2
+
+
+def test_torque_scale_from_the_recorded_command_of_a_torque_source():
+    s = System("arm")
+    u = s.add_input("u", unit="N m")
+    k = s.add(sg.Gain("amp", k=-2.0))
+    motor = s.add(ro.Torque("motor"))
+    arm = s.add(ro.Inertia("arm", J=4.0))
+    s.connect(u, k.u)
+    s.connect(k.y, motor.tau)
+    s.connect(motor.flange, arm.flange)
+    s.add_output("a", arm.a, unit="rad/s2")
+    ctx = ctx_for(s, {"a": 0.5}, duration=1000.0, dt=1.0, inputs=["u"])
+    ctx.scale["u"] = 3.0
+    assert cd.torque_scale(s, ctx) == pytest.approx(6.0)
+    cands = by_key(candidates_for(s, ctx))
+    assert {"friction:arm", "structural_mode:arm", "parameter:arm.J"} <= set(cands)
+    mode = cands["structural_mode:arm"]
+    once = mode.build(s)
+    once.compile()
+    # a second mode in a later round: a new name and a new component key
+    again = by_key(candidates_for(once, ctx))
+    assert "structural_mode:arm" not in again
+    second = again["structural_mode:arm #2"]
+    assert second.adds == "mode_arm_2" and second.params[2].initial == pytest.approx(0.8)
+    assert "parameter:mode_arm.f" in again
+    second.build(once).compile()
+
+
+def test_translational_places_get_a_mode_too():
+    s = specimen_rig()
+    cands = by_key(candidates_for(s, ctx_for(s, {"F": 1e3, "x": 1e-3}, inputs=["F_cmd"])))
+    mode = cands["structural_mode:ram"]
+    assert mode.params[2].name == "mode_ram.m" and mode.params[2].initial == pytest.approx(4.0)
+    built = mode.build(s)
+    assert isinstance(built[mode.adds], tr.Resonator)
+    built.compile()
+
+
+def test_pure_signal_model_gets_a_signal_mode_in_series():
+    s = signal_model()
+    ctx = ctx_for(s, {"y": 1.0}, duration=100.0, dt=0.1, inputs=["u"])
+    cands = by_key(candidates_for(s, ctx))
+    mode = cands["structural_mode:tf.y"]
+    assert [p.name for p in mode.params] == ["mode_y.f", "mode_y.zeta"]
+    assert (mode.params[0].lower, mode.params[0].upper) == pytest.approx((0.04, 4.0))
+    built = mode.build(s)
+    assert isinstance(built["mode_y"], sg.SecondOrder)
+    assert built.outputs["y"][1] == built["mode_y"].y.v
+    built.compile()
+    # the mode's f and zeta are then parameters; a second mode follows the first
+    again = by_key(candidates_for(built, ctx))
+    assert {"parameter:mode_y.f", "parameter:mode_y.zeta"} <= set(again)
+    second = again["structural_mode:mode_y.y #2"]
+    assert second.adds == "mode_y_2"
+    twice = second.build(built)
+    assert twice.outputs["y"][1] == twice["mode_y_2"].y.v
+    twice.compile()
+    # an added sensor offset does not hide the block that drives the output
+    off = cands["sensor_offset:y"].build(s)
+    assert "structural_mode:tf.y" in by_key(candidates_for(off, ctx))
+
+
+def test_signal_mode_matches_the_second_order_response():
+    """sg.SecondOrder is w^2 / (s^2 + 2 zeta w s + w^2): its equations, state-space."""
+    import numpy as np
+    import sympy as sp
+    m = sg.SecondOrder("m", f=2.0, zeta=0.1)
+    w = 2 * np.pi * 2.0
+    eqs = m.equations()
+    x1, x2 = m.x
+    vals = {m.params["f"].symbol: 2.0, m.params["zeta"].symbol: 0.1}
+    A = np.array([[float(sp.diff(e.rhs, v).subs(vals)) for v in (x1, x2)] for e in eqs[:2]])
+    poles = np.sort_complex(np.linalg.eigvals(A))
+    ref = np.sort_complex(np.roots([1, 2 * 0.1 * w, w * w]))
+    assert poles == pytest.approx(ref)
