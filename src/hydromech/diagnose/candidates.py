@@ -77,6 +77,7 @@ from ..components import translational as tr
 from ..core.connectors import RealInput, RealOutput
 from ..core.system import System
 from ..core.variables import ParamInfo
+from ..core.variables import der as _der
 
 INF = math.inf
 
@@ -588,8 +589,8 @@ def mechanical_places(system: System) -> list[Place]:
             seen |= cset
 
             def rank(c, dom=dom):
-                if _is_body(c):
-                    return 0
+                if _is_body(c):      # an added mode names no place a real body can name
+                    return 0.5 if isinstance(c.owner, dom.resonator) else 0
                 if isinstance(c.owner, dom.drives):
                     return 1
                 if isinstance(c.owner, dom.force_sensors):
@@ -1201,9 +1202,11 @@ def structural_mode(system: System, ctx: Context) -> list[Candidate]:
     * the domain's Resonator (tr.Resonator, mass m; ro.Resonator, inertia J) at every other
       mechanical place (see mechanical_places) whose rigid group has a stated inertia,
       modal mass / inertia 2e-3 .. 10 times that inertia, from 0.2 times;
-    * in a model without mechanical places, a sg.SecondOrder (w^2 / (s^2 + 2 zeta w s +
-      w^2)) in series after the signal block that drives each recorded output (everything
-      that block fed, the output included, is fed through it).
+    * on every recorded output a unit-gain second-order factor w^2 / (s^2 + 2 zeta w s +
+      w^2): a sg.SecondOrder in series after the signal block that drives the output
+      (everything that block fed, the output included, is fed through it), or, where the
+      output reads a model variable (a motion), an OutputMode between it and the output
+      (the sensor sees the motion through a mode).
 
     A mode already added at a place is refitted through its parameters; a further one there
     gets the next free name (mode_x, mode_x_2, ...) and the component ``place #k``."""
@@ -1250,14 +1253,23 @@ def structural_mode(system: System, ctx: Context) -> list[Candidate]:
                          [FitParam(f"{name}.{key}", 2e-3 * inertia, 10 * inertia,
                                    0.2 * inertia, limit=(0.0, INF))],
                          build_place, dom.units, ((key, f"modal_{what}"),)))
-    if places or in_structure:
-        return out
     for ch in ctx.outputs:
+        if ch not in system.outputs:
+            continue
         driver = _output_driver(system, ch)
+        name, k = _free_name(system, f"mode_{_slug(ch)}")
         if driver is None:
+            def build_output(s, ch=ch, name=name):
+                s = s.copy()
+                info, expr = s.outputs[ch]
+                m = s.add(OutputMode(name, expr, f=f0, zeta=MODE_ZETA[2]))
+                s.outputs[ch] = (info, m.y.v)
+                return s
+            out.append(_mode(ch, f"a lightly damped mode between the plant and the sensor "
+                             f"of {ch} (the sensor sees the motion through a compliance)",
+                             name, k, f_rng, [], build_output, (ctx.units.get(ch, ""),), ()))
             continue
         where = _ref(driver)
-        name, k = _free_name(system, f"mode_{_slug(ch)}")
 
         def build_signal(s, ch=ch, drv=where, name=name):
             s = s.copy()
@@ -1276,6 +1288,27 @@ def structural_mode(system: System, ctx: Context) -> list[Candidate]:
                          f"after '{driver.owner.name}' (seen in {ch})", name, k, f_rng, [],
                          build_signal, (ctx.units.get(ch, ""),), ()))
     return out
+
+
+class OutputMode(sg.SecondOrder):
+    """sg.SecondOrder fed by an expression of model variables instead of an input (the
+    motion a recorded output reads, seen by its sensor through a lightly damped mode):
+    x_1' = w x_2, x_2' = w (source - x_1 - 2 zeta x_2), y = x_1.  Ports: y"""
+
+    def __init__(self, name, source, **params):
+        self._source = sp.sympify(source)
+        super().__init__(name, **params)
+
+    def setup(self):
+        self.y = self.output("y")
+        self.x = [self.variable(f"x_{k}", "", f"scaled state {k}") for k in (1, 2)]
+
+    def equations(self):
+        w = 2 * sp.pi * self.f
+        x1, x2 = self.x
+        return [sp.Eq(_der(x1), w * x2),
+                sp.Eq(_der(x2), w * (self._source - x1 - 2 * self.zeta * x2)),
+                sp.Eq(self.y.v, x1)]
 
 
 def _output_driver(system: System, channel: str):
