@@ -329,6 +329,12 @@ def test_torque_scale_from_the_recorded_command_of_a_torque_source():
     assert second.adds == "mode_arm_2" and second.params[2].initial == pytest.approx(0.8)
     assert "parameter:mode_arm.f" in again
     second.build(once).compile()
+    # the recorded acceleration seen through a mode (the sensor beyond a compliance)
+    out_mode = cands["structural_mode:a"]
+    seen = out_mode.build(s)
+    assert isinstance(seen[out_mode.adds], cd.OutputMode)
+    assert seen.outputs["a"][1] == seen[out_mode.adds].y.v
+    seen.compile()
 
 
 def test_translational_places_get_a_mode_too():
