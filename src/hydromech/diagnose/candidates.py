@@ -381,14 +381,37 @@ def angle_scale(system: System, ctx: Context) -> float:
     return max(a) / w**2 if a else 1.0
 
 
+def _restoring_stiffness(system: System) -> list[float]:
+    """Restoring torques per radian [N m/rad] of the model: a pendulum's m g l (small
+    swings), a torsion spring's c."""
+    k = [c.params["m"].value * c.params["g"].value * c.params["l"].value
+         for c in _of_type(system, ro.Pendulum)]
+    return k + [c.params["c"].value for c in system.components.values()
+                if isinstance(c, (ro.RotationalSpring, ro.RotationalSpringDamper))
+                and c.params["c"].value > 0]
+
+
+def rotational_frequency(system: System, ctx: Context) -> float:
+    """Typical angular frequency [rad/s] of the rotational motion: the model's own natural
+    frequency sqrt(k / J) of its stiffest restoring torque on its total inertia, within the
+    record's resolved band (2 pi / duration .. 2 pi / dt); else the middle frequency."""
+    f0, fm, f1 = frequency_scale(ctx)
+    k = _restoring_stiffness(system)
+    J = sum(c.params["J"].value for c in _of_type(system, ro.Inertia))
+    if k and J > 0:
+        return float(np.clip(math.sqrt(max(k) / J), 2 * math.pi * f0, 2 * math.pi * f1))
+    return 2 * math.pi * fm
+
+
 def angular_speed_scale(system: System, ctx: Context) -> tuple[float, float]:
     """(slow, typical) angular speed [rad/s] (the rotational velocity_scale): the angle scale
-    turned once over the record, and at the middle frequency (or a recorded angular speed
+    turned once over the record, and at the typical frequency (rotational_frequency: the
+    model's natural frequency where it has a restoring torque; or a recorded angular speed
     channel's spread)."""
     x = angle_scale(system, ctx)
-    f0, fm, _ = frequency_scale(ctx)
+    f0, _, _ = frequency_scale(ctx)
     v = _channels(ctx, "rad/s")
-    typical = max(v) if v else 2 * math.pi * fm * x
+    typical = max(v) if v else rotational_frequency(system, ctx) * x
     return min(2 * math.pi * f0 * x, typical), typical
 
 
@@ -860,14 +883,14 @@ def friction(system: System, ctx: Context) -> list[Candidate]:
             lambda v, n=name, kp=kp, kv=kv: {"coulomb": v[f"{n}.{kp}"],
                                              "breakaway": v[f"{n}.{kp}"],
                                              "viscous": v[f"{n}.{kv}"]}, sig, units,
-            tie={f"{name}.{kn}": f"{name}.{kp}"}, adds=name))
+            tie={f"{name}.{kn}": f"{name}.{kp}"}, adds=name, rough=True))
         out.append(Candidate(
             "friction_asymmetric", place.name, f"friction on '{place.name}', different in "
             "the two directions of motion, is missing", [pos, neg, fv], build,
             lambda v, n=name, kp=kp, kn=kn, kv=kv: {"coulomb_pos": v[f"{n}.{kp}"],
                                                     "coulomb_neg": v[f"{n}.{kn}"],
                                                     "viscous": v[f"{n}.{kv}"]},
-            sig, units, complexity=2, adds=name,
+            sig, units, complexity=2, adds=name, rough=True,
             equal_when_simpler=(f"{name}.{kp}", f"{name}.{kn}")))
     return out
 
