@@ -272,6 +272,12 @@ def test_rotational_place_gets_friction_parameters_and_a_mode():
     assert cd.torque_scale(s, ctx) == pytest.approx(T)
     assert fr.params[0].lower == pytest.approx(1e-4 * T) and fr.params[0].upper == \
         pytest.approx(10 * T)
+    # viscous friction on the torque over the swing's speed: the angle scale at the model's
+    # own natural frequency sqrt(m g l / J), not at the record's middle frequency
+    w_typ = cd.angular_speed_scale(s, ctx)[1]
+    assert w_typ == pytest.approx(0.4 * (T / 6.5e-3) ** 0.5)
+    assert fr.params[1].initial == pytest.approx(0.1 * T / w_typ)
+    assert fr.rough
     asym = cands["friction_asymmetric:body"]
     assert asym.equal_when_simpler == ("friction_body.tau_c_pos", "friction_body.tau_c_neg")
     # the (armature-including) inertia is uncertain by a factor, the encoder zero absolutely
