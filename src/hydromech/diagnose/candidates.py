@@ -840,7 +840,9 @@ def friction(system: System, ctx: Context) -> list[Candidate]:
     an existing Stribeck-type friction there is refitted (complexity 0) and a symmetric one
     offered as asymmetric.  Added friction is the domain's CoulombFriction (tr: F_c_pos,
     F_c_neg [N], F_v [N s/m]; ro: tau_c_pos, tau_c_neg [N m], d_v [N m s/rad]) between a new
-    Fixed of the domain (flange_a) and the place (flange_b)."""
+    Fixed of the domain (flange_a) and the place (flange_b).  The Coulomb level spans five
+    decades and trades off against the viscous term (stick-slip makes the residual rough):
+    it is screened densely (``rough``)."""
     places = mechanical_places(system)
     scales = {}
     if any(p.domain == "translational" for p in places):
