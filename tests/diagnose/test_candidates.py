@@ -293,6 +293,9 @@ def test_rotational_place_gets_friction_parameters_and_a_mode():
     assert mode.params[2].name == "mode_body.J"
     assert mode.params[2].initial == pytest.approx(0.2 * 6.5e-3)
     assert isinstance(mode.build(s)[mode.adds], ro.Resonator)
+    # reported: the resonance the body shows (coupled), and the resonator's own tuning
+    got = mode.translate({"mode_body.f": 10.0, "mode_body.zeta": 0.01, "mode_body.J": 6.5e-3})
+    assert got["frequency"] == pytest.approx(10.0 * 2 ** 0.5) and got["f_tuned"] == 10.0
     for c in cands.values():
         for p in c.params:
             assert p.lower < p.upper and p.lower <= p.initial <= p.upper, (c.key, p)

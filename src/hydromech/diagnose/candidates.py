@@ -1199,16 +1199,24 @@ MODE_ZETA = (1e-3, 0.5, 0.05)
 MODE_ZETA_LIMIT = (0.0, 2.0)
 
 
-def _mode(where, description, name, k, f_rng, params_extra, build, units, extra_keys):
-    """The structural_mode Candidate (the k-th mode added at ``where``)."""
+def _mode(where, description, name, k, f_rng, params_extra, build, units, extra_keys,
+          host=0.0):
+    """The structural_mode Candidate (the k-th mode added at ``where``).  ``host``: the
+    inertia of the rigid place the resonator hangs on (0: none, or not rigid): then the
+    reported ``frequency`` is the resonance the place shows, f sqrt(1 + m / host), and
+    ``f_tuned`` the resonator's own (blocked, antiresonance) frequency f."""
     f_lo, f_hi, f0 = f_rng
     z_lo, z_hi, z0 = MODE_ZETA
     params = [FitParam(f"{name}.f", f_lo, f_hi, f0, limit=(0.0, INF)),
               FitParam(f"{name}.zeta", z_lo, z_hi, z0, limit=MODE_ZETA_LIMIT)] + params_extra
 
-    def translate(val, n=name, extra=extra_keys):
+    def translate(val, n=name, extra=extra_keys, host=host):
         out = {"frequency": val[f"{n}.f"], "damping": val[f"{n}.zeta"]}
         out.update({label: val[f"{n}.{key}"] for key, label in extra})
+        if host > 0 and extra:
+            m = val[f"{n}.{extra[0][0]}"]
+            out["f_tuned"] = out["frequency"]
+            out["frequency"] = out["f_tuned"] * math.sqrt(1 + m / host)
         return out
     return Candidate(
         "structural_mode", where if k == 1 else f"{where} #{k}",
@@ -1277,7 +1285,7 @@ def structural_mode(system: System, ctx: Context) -> list[Candidate]:
                          f"spring-damper) at '{place.name}'", name, k, f_rng,
                          [FitParam(f"{name}.{key}", 2e-3 * inertia, 10 * inertia,
                                    0.2 * inertia, limit=(0.0, INF))],
-                         build_place, dom.units, ((key, f"modal_{what}"),)))
+                         build_place, dom.units, ((key, f"modal_{what}"),), host=inertia))
     for ch in ctx.outputs:
         if ch not in system.outputs:
             continue
