@@ -33,6 +33,8 @@ class Problem:
     rtol: float | None = None
     sos: np.ndarray | None = None   # zero-phase low-pass applied to simulations (data: already)
     sigma: np.ndarray | None = None  # per-channel irreducible error (noise + chaos) [SI]
+    #: band-power comparison above the time-domain band where the model is chaotic (or None)
+    spectra: "Spectra | None" = None
 
     @property
     def weight(self):
@@ -110,25 +112,39 @@ def _runner(problem: Problem):
 
 
 def simulate(problem: Problem, values: dict, stop=None, rtol=None):
-    """Simulated channels (n, n_channels) or None when the FMU fails.  stop [s]: end of the
-    run (default: the last sample the fit or its judgement uses)."""
+    """The model's raw simulated channels (n, n_channels), or None when the FMU fails.
+    stop [s]: end of the run (default: the last sample the fit or its judgement uses)."""
     if stop is None and (problem.valid.any() or problem.train.any()):
         stop = problem.grid[problem.valid | problem.train][-1]
     try:
-        return problem.filt(_runner(problem).run(values, stop, rtol))
+        return _runner(problem).run(values, stop, rtol)
     except SimulationError:
         return None
 
 
-def sse(problem: Problem, sim, mask) -> float:
-    if sim is None:
-        return float("inf")
-    n = sim.shape[0]
-    r = (sim - problem.data[:n]) * problem.weight
-    return float(np.sum(r[mask[:n]] ** 2))
+def residuals(problem: Problem, raw, mask) -> np.ndarray | None:
+    """The weighted residual vector of a raw simulation on the samples ``mask`` selects: the
+    time-domain part in the fit band (in units of each channel's irreducible error), then the
+    band-power part above it where the model is chaotic (spectra.py).  None for a failed run."""
+    if raw is None:
+        return None
+    n = raw.shape[0]
+    r = ((problem.filt(raw) - problem.data[:n]) * problem.weight)[mask[:n]].ravel()
+    if problem.spectra is None:
+        return r
+    from .spectra import residual
+    return np.concatenate([r, residual(problem.spectra, raw, mask)])
 
 
-def nrmse_by_channel(problem: Problem, sim, mask) -> dict:
+def sse(problem: Problem, raw, mask) -> float:
+    """Sum of squared weighted residuals (see :func:`residuals`); inf for a failed run."""
+    r = residuals(problem, raw, mask)
+    return float("inf") if r is None else float(np.sum(r**2))
+
+
+def nrmse_by_channel(problem: Problem, raw, mask) -> dict:
+    """{channel: RMS error / the recording's spread} of a raw simulation in the fit band."""
+    sim = problem.filt(raw)
     out = {}
     for j, ch in enumerate(problem.outputs):
         if sim is None:
@@ -159,11 +175,7 @@ def screen(problem: Problem, cand: Candidate) -> tuple[float, np.ndarray]:
     stop = problem.grid[problem.train][-1]
 
     def resid(x):
-        sim = simulate(problem, _values(cand, x), stop)
-        if sim is None:
-            return None
-        n = sim.shape[0]
-        return ((sim - problem.data[:n]) * problem.weight)[problem.train[:n]].ravel()
+        return residuals(problem, simulate(problem, _values(cand, x), stop), problem.train)
 
     def cost(r):
         return float(np.sum(r**2)) if r is not None else float("inf")
@@ -198,8 +210,10 @@ def screen(problem: Problem, cand: Candidate) -> tuple[float, np.ndarray]:
     return best
 
 
-def fit(problem: Problem, cand: Candidate, x0=None, max_nfev: int = 30) -> FitResult:
-    """Least-squares fit of ``cand``'s parameters on the training data."""
+def fit(problem: Problem, cand: Candidate, x0=None, max_nfev: int = 30,
+        diff_step: float = 1e-2) -> FitResult:
+    """Least-squares fit of ``cand``'s parameters on the training data; diff_step: the
+    finite-difference step in the optimiser's coordinates."""
     if x0 is None:
         x0 = np.array([p.to_unit(p.initial) for p in cand.params])
     lo = np.array([p.to_unit(p.lower) for p in cand.params])
@@ -207,20 +221,19 @@ def fit(problem: Problem, cand: Candidate, x0=None, max_nfev: int = 30) -> FitRe
     x0 = np.clip(x0, lo + 1e-9 * (hi - lo), hi - 1e-9 * (hi - lo))
     stop = problem.grid[problem.train][-1]
     n_train = int(problem.train.sum()) * len(problem.outputs)
-    penalty = np.full(n_train, 1e3)
+    spec = problem.spectra
+    size = n_train + (len(spec.channels) * spec.n_bands * 1 if spec is not None else 0)
 
     def residual(x):
-        sim = simulate(problem, _values(cand, x), stop)
-        if sim is None:
-            return penalty
-        n = sim.shape[0]
-        r = (sim - problem.data[:n]) * problem.weight
-        return r[problem.train[:n]].ravel()
+        r = residuals(problem, simulate(problem, _values(cand, x), stop), problem.train)
+        if r is None or r.size != size:
+            return np.full(size, 1e3)           # a failed (or cut short) run: far off
+        return r
 
     try:
         # steps of 1 % in the optimiser's coordinates: an adaptive solver with events makes
         # the residual rough on finer scales
-        res = least_squares(residual, x0, bounds=(lo, hi), x_scale=1.0, diff_step=1e-2,
+        res = least_squares(residual, x0, bounds=(lo, hi), x_scale=1.0, diff_step=diff_step,
                             max_nfev=max_nfev, method="trf")
     except Exception as exc:     # a model that cannot even be evaluated at the start
         return FitResult(cand.key, {}, float("inf"), float("inf"), {}, ok=False,
@@ -277,12 +290,46 @@ def _widened(p, side: str):
     return replace(p, lower=new) if new < p.lower - 1e-12 * abs(p.lower) else None
 
 
+def _rescan(problem: Problem, cand, r: FitResult, max_nfev: int) -> FitResult:
+    """A rough residual (impacts: play) has local minima a gradient fit stops in, down to
+    fractions of a per cent of the parameter: scan the principal parameter around the fit,
+    coarse to fine (half-widths of 30 %, 3 % and 0.3 %, 13 points each, each scan centred on
+    the best point so far), then refit from the best point when it beats the fit."""
+    p0 = cand.params[0]
+    x = np.array([p.to_unit(r.values[p.name]) for p in cand.params])
+    lo, hi = p0.to_unit(p0.lower), p0.to_unit(p0.upper)
+    stop = problem.grid[problem.train][-1]
+    best, best_x = r.sse_train, x
+    for width in (0.3, 0.03, 0.003):
+        half = width if p0.log else width * (hi - lo)
+        centre = best_x.copy()
+        for d in np.linspace(-half, half, 13):
+            xi = centre.copy()
+            xi[0] = np.clip(centre[0] + d, lo, hi)
+            s = sse(problem, simulate(problem, _values(cand, xi), stop), problem.train)
+            if s < best:
+                best, best_x = s, xi
+    if best_x is x:
+        return r
+    again = fit(problem, cand, best_x, max_nfev, diff_step=1e-3)
+    if again.ok and again.sse_train < best:
+        return again
+    # the scan's point itself: evaluated like a fit, with the fit's covariance
+    values = _values(cand, best_x)
+    full = simulate(problem, values)
+    return FitResult(r.key, values, best, sse(problem, full, problem.valid),
+                     nrmse_by_channel(problem, full, problem.valid), r.std, r.nfev + 39,
+                     "coarse-to-fine scan of a rough residual", ok=bool(np.isfinite(best)))
+
+
 def fit_within_limits(problem: Problem, cand, x0=None, max_nfev: int = 30) -> FitResult:
     """:func:`fit`, repeated with a bound moved out (up to WIDENINGS times, never past the
     parameter's physical limit) wherever the fit ended on it: a range set from the problem's
     scales is a first guess, not a finding.  The result names the parameters still on a bound
     of their final range (``at_bound``)."""
     r = fit(problem, cand, x0, max_nfev)
+    if getattr(cand, "rough", False) and r.ok:
+        r = _rescan(problem, cand, r, max_nfev)
     for _ in range(WIDENINGS):
         if not r.ok:
             break
@@ -344,8 +391,11 @@ def worker_fit(args):
 
 
 def worker_polish(args):
+    """The accepted fit refined: more evaluations and a finer difference step (the first fit's
+    1 % steps see past the small-scale roughness of an adaptive solver with events; once in
+    the right basin a finer step resolves the optimum)."""
     problem, cand, x0 = args
-    return fit(problem, cand, x0, max_nfev=80)
+    return fit(problem, cand, x0, max_nfev=80, diff_step=2e-3)
 
 
 def crashed_screen(args):
