@@ -235,11 +235,10 @@ class Pendulum(Component):
     m = Param(0.49, "kg", "pendulum mass", min=0.0, min_inclusive=False)
     l = Param(0.1, "m", "distance of the mass from the axis", min=0.0, min_inclusive=False)
     g = Param(9.80665, "m/s2", "gravitational acceleration", min=0.0, min_inclusive=False)
+    # m and l are measured (known); the encoder zero is uncertain, but as an offset: an
+    # absolute range on the angle's scale
     phi_offset = Param(0.0, "rad", "encoder-zero offset: gravity acts on phi + phi_offset",
-                       min=-3.2, max=3.2)
-    #: m and l are measured (known); the encoder zero is uncertain, but as an offset: an
-    #: absolute range on the angle's scale (see hydromech.diagnose.candidates.uncertainty_of)
-    param_fit = {"phi_offset": "offset"}
+                       min=-3.2, max=3.2, fit="offset")
 
     def setup(self):
         self.flange = self.add_port(RotationalFlange, "flange")

@@ -85,6 +85,9 @@ class ParamInfo:
     min_inclusive: bool = True
     max_inclusive: bool = True
     owner: str = ""
+    #: the uncertainty the declaration states (see Param.fit): None (known), a factor range
+    #: (lo, hi), or "offset" (a zero point uncertain by an absolute amount)
+    fit: tuple[float, float] | str | None = None
 
     @property
     def name(self) -> str:
@@ -121,9 +124,11 @@ class Param:
 
     fit: ``(lo_factor, hi_factor)`` declares the parameter *uncertain*: a value people get
     wrong, which the diagnosis (hydromech.diagnose.candidates) may refit within
-    [lo_factor, hi_factor] times the model's value, clipped to [min, max] (its hard limits).
-    None (default): the value is known (a geometry, a setting) or is the subject of a
-    dedicated effect of the diagnosis.
+    [lo_factor, hi_factor] times the model's value, clipped to [min, max] (its hard limits);
+    ``"offset"``: a zero point (an encoder zero, a mounting angle), uncertain by an absolute
+    amount on the scale of the recorded channels of its unit, whatever its value.  None
+    (default): the value is known (a geometry, a setting) or is the subject of a dedicated
+    effect of the diagnosis.
     """
     default: float
     unit: str = ""
@@ -133,9 +138,13 @@ class Param:
     min_inclusive: bool = True
     max_inclusive: bool = True
     name: str = field(default="", repr=False)
-    fit: tuple[float, float] | None = None
+    fit: tuple[float, float] | str | None = None
 
     def __post_init__(self):
+        if self.fit == "offset":
+            return
+        if isinstance(self.fit, str):
+            raise ModelError(f"Param fit {self.fit!r}: give (lo_factor, hi_factor) or 'offset'")
         if self.fit is not None:
             lo, hi = (float(f) for f in self.fit)
             if not (0 < lo < 1 < hi and math.isfinite(hi)):

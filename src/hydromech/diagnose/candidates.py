@@ -45,7 +45,7 @@ structural_mode        a tr.Resonator on each flange of a ModalStructure; the do
                        model without mechanical places a sg.SecondOrder after the signal
                        block driving each recorded output
 parameter              every parameter declared uncertain (``Param(fit=...)``; an offset
-                       declared ``param_fit = {name: "offset"}`` within +- its channel's
+                       declared ``Param(fit="offset")`` within +- its channel's
                        spread), and the coefficients of every TransferFunction (see
                        FittableTransferFunction)
 sensor_gain            each recorded output multiplied by a fitted factor (a calibration
@@ -1382,7 +1382,7 @@ def _output_driver(system: System, channel: str):
 class FittableTransferFunction(sg.TransferFunction):
     """A TransferFunction whose coefficients are FMU parameters (so a fit can change them
     without recompiling): the monic denominator's a_1 .. a_n and the numerator's b_0 .. b_n
-    of controllable_canonical, each declared uncertain by ``param_fit`` (0.2 .. 5 times its
+    of controllable_canonical, each declared uncertain (``ParamInfo.fit``: 0.2 .. 5 times its
     value).  The state scaling w0 stays the one of the coefficients it was built with.
 
     ``FittableTransferFunction.like(tf)`` makes the twin of a TransferFunction ``tf``: same
@@ -1396,13 +1396,12 @@ class FittableTransferFunction(sg.TransferFunction):
 
     def setup(self):
         super().setup()
-        self.param_fit = {}
         for key, value in [(f"a_{j}", c) for j, c in enumerate(self.a, 1)] + \
                           [(f"b_{j}", c) for j, c in enumerate(self.b)]:
             info = ParamInfo(sp.Symbol(f"{self.name}.{key}", real=True), float(value), "",
-                             f"transfer-function coefficient {key}", owner=self.name)
+                             f"transfer-function coefficient {key}", owner=self.name,
+                             fit=self.FACTORS)
             self.params[key] = info
-            self.param_fit[key] = self.FACTORS
 
     def equations(self):
         a = [self.params[f"a_{j}"].symbol for j in range(1, len(self.a) + 1)]
@@ -1411,19 +1410,11 @@ class FittableTransferFunction(sg.TransferFunction):
 
 
 def uncertainty_of(comp, pname: str) -> tuple[float, float] | str | None:
-    """The (lo_factor, hi_factor) a component declares for parameter ``pname`` [-]: its
-    ``param_fit`` entry (parameters made at construction, or a class-level dict), else the
-    class's ``Param(fit=...)`` (a per-mode ``zeta_3`` takes the declaration of ``zeta``); None
-    when the value is known.  ``"offset"`` (a ``param_fit`` entry): the parameter is a zero
-    point (an encoder zero, a mounting angle), uncertain by an absolute amount rather than a
-    factor; see OFFSET_RANGE."""
-    own = getattr(comp, "param_fit", None) or {}
-    if pname in own:
-        return own[pname]
-    decl = type(comp).param_declarations()
-    if pname not in decl and "_" in pname and pname.rsplit("_", 1)[1].isdigit():
-        pname = pname.rsplit("_", 1)[0]
-    return decl[pname].fit if pname in decl else None
+    """The uncertainty component ``comp`` declares for its parameter ``pname``
+    (``ParamInfo.fit``, from ``Param(fit=...)``): (lo_factor, hi_factor) [-], ``"offset"``
+    (a zero point uncertain by an absolute amount, see OFFSET_RANGE) or None (known)."""
+    info = comp.params.get(pname)
+    return info.fit if info is not None else None
 
 
 #: range of an offset parameter (uncertainty "offset"): its value +- this many times the
