@@ -126,7 +126,7 @@ def residuals(problem: Problem, raw, mask) -> np.ndarray | None:
     """The weighted residual vector of a raw simulation on the samples ``mask`` selects: the
     time-domain part in the fit band (in units of each channel's irreducible error), then the
     band-power part above it where the model is chaotic (spectra.py).  None for a failed run."""
-    if raw is None:
+    if raw is None or not np.all(np.isfinite(raw)):
         return None
     n = raw.shape[0]
     r = ((problem.filt(raw) - problem.data[:n]) * problem.weight)[mask[:n]].ravel()
@@ -139,7 +139,8 @@ def residuals(problem: Problem, raw, mask) -> np.ndarray | None:
 def sse(problem: Problem, raw, mask) -> float:
     """Sum of squared weighted residuals (see :func:`residuals`); inf for a failed run."""
     r = residuals(problem, raw, mask)
-    return float("inf") if r is None else float(np.sum(r**2))
+    with np.errstate(over="ignore"):         # a run far off is just that: inf
+        return float("inf") if r is None else float(np.sum(r**2))
 
 
 def nrmse_by_channel(problem: Problem, raw, mask) -> dict:
@@ -178,7 +179,8 @@ def screen(problem: Problem, cand: Candidate) -> tuple[float, np.ndarray]:
         return residuals(problem, simulate(problem, _values(cand, x), stop), problem.train)
 
     def cost(r):
-        return float(np.sum(r**2)) if r is not None else float("inf")
+        with np.errstate(over="ignore"):
+            return float(np.sum(r**2)) if r is not None else float("inf")
 
     r0 = resid(x0)
     best = (cost(r0), x0)
