@@ -95,7 +95,9 @@ def make_spectra(data, raw, retuned, channels, blocks, fs, f_lo, f_hi, noise_std
         return None
     sel = list(channels)
     D = block_powers(data[:, sel], blocks, n_blocks, fs, nperseg, edges)
-    bins = np.maximum(np.diff(edges) / df, 1.0)
+    f = np.arange(nperseg // 2 + 1) * df
+    bins = np.maximum([np.count_nonzero((f >= a) & (f < b)) for a, b in zip(edges, edges[1:])],
+                      1.0)
     K = segments_in(block_len, nperseg) * (n_blocks // 2)
     est = 2.0 / (K * bins)                                  # (n_bands,)
     noise = 2.0 * np.asarray(noise_std)[sel] ** 2 / fs      # one-sided white PSD
