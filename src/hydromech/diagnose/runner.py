@@ -49,6 +49,21 @@ class Runner:
         self._fmu.instantiate(callbacks=self._callbacks)
         self._fresh = True
         self._closed = False
+        self._table = self._run_table()
+        self._out_vr_c = None
+
+    def _run_table(self):
+        """hm_run_table of a hydromech FMU (every communication step in one call, the same
+        fmi2DoStep/fmi2GetReal calls as the loop below), or None for another FMU."""
+        import ctypes
+        fn = getattr(self._fmu.dll, "hm_run_table", None)
+        if fn is None:
+            return None
+        fn.argtypes = [ctypes.c_void_p, ctypes.c_long, ctypes.c_void_p, ctypes.c_size_t,
+                       ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t, ctypes.c_void_p,
+                       ctypes.c_void_p, ctypes.POINTER(ctypes.c_long)]
+        fn.restype = ctypes.c_int
+        return fn
 
     def has(self, name: str) -> bool:
         return name in self.vr
@@ -73,17 +88,35 @@ class Runner:
             f.enterInitializationMode()
             f.exitInitializationMode()
             out = np.empty((t.size, len(self.out_vr)))
-            out[0] = f.getReal(self.out_vr)
-            now = float(t[0])
-            for i in range(1, t.size):
-                h = float(t[i]) - now       # recorded time stamps may jitter: follow them
-                f.doStep(now, h)
-                now += h                    # the same sum the FMU forms, so they agree
-                out[i] = f.getReal(self.out_vr)
+            if self._table is not None:
+                out = self._run_in_fmu(t, out)
+            else:
+                out[0] = f.getReal(self.out_vr)
+                now = float(t[0])
+                for i in range(1, t.size):
+                    h = float(t[i]) - now       # recorded time stamps may jitter: follow them
+                    f.doStep(now, h)
+                    now += h                    # the same sum the FMU forms, so they agree
+                    out[i] = f.getReal(self.out_vr)
         except Exception as exc:
             said = "; ".join(text for status, _, text in self._messages[-2:] if status > 0)
             raise SimulationError(f"{os.path.basename(self.path)} failed with {params}: "
                                   f"{said or exc}") from None
+        return out
+
+    def _run_in_fmu(self, t, out):
+        """Every communication step of ``t`` in one hm_run_table call; raises on failure."""
+        import ctypes
+        if self._out_vr_c is None:
+            self._out_vr_c = (ctypes.c_uint * len(self.out_vr))(*self.out_vr)
+        times = np.ascontiguousarray(t, dtype=float)
+        done = ctypes.c_long(0)
+        status = self._table(self._fmu.component, t.size - 1, times.ctypes.data, 0, None,
+                             None, len(self.out_vr), self._out_vr_c, out.ctypes.data,
+                             ctypes.byref(done))
+        if status != 0:
+            raise RuntimeError(f"status {status} in the communication step from t = "
+                               f"{t[max(done.value - 1, 0)]:.9g} s")
         return out
 
     def close(self):
