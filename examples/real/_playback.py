@@ -7,20 +7,22 @@ import tempfile
 import numpy as np
 
 import hydromech
-from hydromech.components import signal as sg
+from hydromech.diagnose import play_back as played_back
 
 
-def played_back(system, rec, inputs):
-    """Copy of ``system`` with the recorded ``inputs`` (channel = model input name) played
-    back from ``rec``; inputs not recorded stay at their start value."""
-    s = system.copy()
-    for u in inputs:
-        pb = s.add(sg.TablePlayback(f"{u}_recorded", rec.time, rec[u]))
-        s.drive_input(u, pb.y)
-    for u in list(s.inputs):
-        c = s.add(sg.Constant(f"{u}_constant", k=s.inputs[u].vars["v"].start))
-        s.drive_input(u, c.y)
-    return s
+def arx_modes(u, y, na, nb, nk, n=512):
+    """Complex pole pairs [(f [cycles/sample], zeta [-])] of an ARX(na, nb, nk) model fitted by
+    numpy least squares to samples 1..n: y_k + a_1 y_{k-1} + ... = b_1 u_{k-nk} + ..."""
+    k0 = max(na, nb + nk - 1)
+    rows = [np.r_[[-y[k - i] for i in range(1, na + 1)], [u[k - nk - j] for j in range(nb)]]
+            for k in range(k0, n)]
+    th, *_ = np.linalg.lstsq(np.array(rows), y[k0:n], rcond=None)
+    out = []
+    for z in np.roots(np.r_[1.0, th[:na]]):
+        if z.imag > 0:
+            s = np.log(z)
+            out.append((float(abs(s.imag) / (2 * np.pi)), float(-s.real / abs(s))))
+    return sorted(out)
 
 
 def simulate_recording(system, rec, inputs, outputs, workdir=None, start_values=None,

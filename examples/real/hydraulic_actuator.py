@@ -24,6 +24,7 @@ import os
 import numpy as np
 from sympy import Eq
 
+import _playback
 from hydromech import System
 from hydromech.core import Component, Param
 from hydromech.diagnose.recording import Recording
@@ -82,19 +83,9 @@ def recording(path=None, t0=None, t1=None) -> Recording:
 
 
 def arx_modes(u, y, na=2, nb=2, nk=1, n=512):
-    """Complex pole pairs [(f [cycles/sample], zeta [-])] of an ARX(na, nb, nk) model fitted by
-    numpy least squares to samples 1..n: y_k + a_1 y_{k-1} + ... = b_1 u_{k-nk} + ..."""
-    k0 = max(na, nb + nk - 1)
-    rows = [np.r_[[-y[k - i] for i in range(1, na + 1)], [u[k - nk - j] for j in range(nb)]]
-            for k in range(k0, n)]
-    th, *_ = np.linalg.lstsq(np.array(rows), y[k0:n], rcond=None)
-    out = []
-    for z in np.roots(np.r_[1.0, th[:na]]):
-        if z.imag > 0:
-            s = np.log(z)
-            out.append((float(abs(s.imag) / (2 * np.pi)), float(-s.real / abs(s))))
-    return sorted(out)
-
+    """Complex pole pairs [(f [cycles/sample], zeta [-])] of ARX(na, nb, nk) by numpy least
+    squares on samples 1..n (see _playback.arx_modes)."""
+    return _playback.arx_modes(u, y, na, nb, nk, n)
 
 def lag_and_mode_fit(rec: Recording, n=512):
     """Output-error least squares (scipy lsim) of p = K w^2 / ((T s + 1)(s^2 + 2 zeta w s +

@@ -21,6 +21,7 @@ import os
 
 import numpy as np
 
+import _playback
 from hydromech import System
 from hydromech.components import rotational as ro
 from hydromech.components import signal as sg
@@ -63,18 +64,8 @@ def recording(path=None, t0=None, t1=None) -> Recording:
 
 def arx_modes(u, y, na=6, nb=7, nk=0, n=512):
     """Complex pole pairs [(f [cycles/sample], zeta [-])] of ARX(na, nb, nk) by numpy least
-    squares on samples 1..n."""
-    k0 = max(na, nb + nk - 1)
-    rows = [np.r_[[-y[k - i] for i in range(1, na + 1)], [u[k - nk - j] for j in range(nb)]]
-            for k in range(k0, n)]
-    th, *_ = np.linalg.lstsq(np.array(rows), y[k0:n], rcond=None)
-    out = []
-    for z in np.roots(np.r_[1.0, th[:na]]):
-        if z.imag > 0:
-            s = np.log(z)
-            out.append((float(abs(s.imag) / (2 * np.pi)), float(-s.real / abs(s))))
-    return sorted(out)
-
+    squares on samples 1..n (see _playback.arx_modes)."""
+    return _playback.arx_modes(u, y, na, nb, nk, n)
 
 def two_mode_fit(rec: Recording, n=512):
     """Output-error least squares (scipy lsim) of the rigid gain plus two modes,

@@ -230,8 +230,11 @@ class _Progress:
 
 
 # ---- step 1: the problem ----------------------------------------------------------------------
-def _prepare(system: System, rec: Recording, inputs, outputs):
-    """Copy of the model with the recorded inputs played back inside it."""
+def play_back(system: System, rec: Recording, inputs, outputs=()) -> System:
+    """Copy of ``system`` with the recorded channels ``inputs`` played back inside it (a
+    TablePlayback per model input of the same name, exact between samples) and every other
+    input held at its start value; ``outputs``: recorded channels the model must have as
+    outputs (checked, with the file and the channel named)."""
     for ch in list(inputs) + list(outputs):
         if ch not in rec:
             raise RecordingError(f"{rec.source}: no channel '{ch}'; it has "
@@ -740,7 +743,7 @@ def diagnose(system: System, recording, inputs=(), outputs=(), candidates=None, 
     ctx = setup.context()
     session = _Session(workdir, processes)
     try:
-        prepared = _prepare(system, rec, inputs, outputs)
+        prepared = play_back(system, rec, inputs, outputs)
         fmu = session.fmu("base", prepared)
         problem = fitting.Problem(fmu, outputs, setup.grid, setup.data, setup.scale,
                                   setup.train, setup.valid, rtol=rtol)
