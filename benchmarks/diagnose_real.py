@@ -31,10 +31,32 @@ import servo_pendulum  # noqa: E402
 import hydromech  # noqa: E402
 
 
-def _case(name, dataset, effect, build, rec, inputs, outputs, published):
-    """published: [(label, reference value, parameter-name fragments to look for)]."""
+def _case(name, dataset, effect, build, rec, inputs, outputs, published, statistic=None):
+    """published: [(label, reference value, parameter-name fragments to look for)];
+    statistic: (label, function(diagnosis) -> values, references) where the reference is a
+    statistic of the data rather than a model parameter (the same statistic of the improved
+    model's added force is then compared)."""
     return dict(name=name, dataset=dataset, effect=effect, build=build, rec=rec,
-                inputs=inputs, outputs=outputs, published=published)
+                inputs=inputs, outputs=outputs, published=published, statistic=statistic)
+
+
+def _mode_frequencies(refs):
+    """The accepted effects' mode frequencies nearest to each documented one [cycles/sample]
+    (every structural_mode added counts, not only the first)."""
+    def fn(d):
+        found = [float(v) for m in d.missing if m.effect == "structural_mode"
+                 for k, v in m.parameters.items() if k == "frequency"]
+        return tuple(min(found, key=lambda f: abs(f - r)) if found else float("nan")
+                     for r in refs)
+    return fn
+
+
+def _author_levels(d):
+    """The pneumatic author's statistic (SOURCE.md: mean of the friction force above / below
+    its mean) of what the diagnosis added to the model's sensor force [N]."""
+    ff = d.improved[:, 0] - d.nominal[:, 0]
+    m = ff.mean()
+    return float(ff[ff > m].mean()), float(ff[ff < m].mean())
 
 
 FRICTION_POS = ("coulomb_pos", "f_c_pos", "tau_c_pos", "coulomb", "f_c", "friction_base")
@@ -61,7 +83,8 @@ def cases(quick):
         out.append(_case(f"pneumatic_{bar}bar", f"pneumatic seal {bar} bar",
                          "Coulomb seal friction (asymmetric)", build, rec,
                          pneumatic_seal.INPUTS, pneumatic_seal.OUTPUTS,
-                         [("Fc+ [N]", up, FRICTION_POS), ("Fc- [N]", -down, FRICTION_NEG)]))
+                         [("Fc+ [N]", up, FRICTION_POS), ("Fc- [N]", -down, FRICTION_NEG)],
+                         ("author's FF above/below mean [N]", _author_levels, (up, down))))
     for kp in ((800,) if quick else (100, 200, 400, 800)):
         def rec(kp=kp):
             return servo_pendulum.recording(kp=kp, t1=2.5 if quick else None)
@@ -78,12 +101,14 @@ def cases(quick):
                      "arm mode ~0.035 cycles/sample, dead time",
                      lambda: hydraulic_actuator.build(), lambda: hydraulic_actuator.recording(),
                      hydraulic_actuator.INPUTS, hydraulic_actuator.OUTPUTS,
-                     [("f [cyc/sample]", 0.035, FREQ)]))
+                     [("f [cyc/sample]", 0.035, FREQ)],
+                     ("modes [cyc/sample]", _mode_frequencies((0.035,)), (0.035,))))
     out.append(_case("robot_arm", "DaISy flexible arm (Ts = 1 s/sample)",
                      "2 modes 0.058, 0.127 cycles/sample",
                      lambda: robot_arm.build(), lambda: robot_arm.recording(),
                      robot_arm.INPUTS, robot_arm.OUTPUTS,
-                     [("f1 [cyc/sample]", 0.058, FREQ)]))
+                     [("f1 [cyc/sample]", 0.058, FREQ)],
+                     ("modes [cyc/sample]", _mode_frequencies((0.058, 0.127)), (0.058, 0.127))))
     return out
 
 
@@ -132,6 +157,12 @@ def run(case, work, processes):
         ok = abs(got - ref) <= 0.25 * abs(ref)
         oks.append(ok)
         fits.append(f"{label} {got:.4g} / {ref:.4g}")
+    if case.get("statistic") and d.missing:
+        label, fn, refs = case["statistic"]
+        vals = fn(d)
+        good = all(abs(v - r) <= 0.25 * abs(r) for v, r in zip(vals, refs))
+        fits.append(f"{label} " + ", ".join(f"{v:.3g}" for v in vals) + " / "
+                    + ", ".join(f"{r:.3g}" for r in refs) + (" (ok)" if good else " (off)"))
     row["fitted"] = "; ".join(fits)
     row["within"] = ("yes" if all(oks) else "no") if oks else "-"
     js = d.to_json()
