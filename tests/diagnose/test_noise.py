@@ -47,3 +47,25 @@ def test_chi_square_test_false_alarm_rate_and_power():
     # a residual 20 % above the noise is detected every time at n = 2000
     assert all(not residual_tests(["c"], rng.normal(0, 1.2, (n, 1)), np.array([1.0]), n)[0]
                .consistent for _ in range(50))
+
+
+def test_a_slowly_varying_component_counts_with_its_own_few_independent_samples():
+    """White noise plus a low-passed component of the same variance (a chaotic drift): with
+    the white-noise sample count the test rejects a right model most of the time; with the
+    Satterthwaite count it rejects it about as often as alpha says."""
+    from scipy.signal import lfilter
+
+    from hydromech.diagnose.fitting import effective_ratio
+    from hydromech.diagnose.noise import satterthwaite
+    rng = np.random.default_rng(8)
+    n, trials, naive, fair = 4000, 200, 0, 0
+    for _ in range(trials):
+        slow = lfilter([0.02], [1, -0.98], rng.normal(0, 1, n))
+        slow *= 1.0 / np.sqrt(np.mean(lfilter([0.02], [1, -0.98], rng.normal(0, 1, 20 * n)) ** 2))
+        r = rng.normal(0, 1, n) + slow
+        sigma = np.array([np.sqrt(2.0)])
+        naive += not residual_tests(["c"], r[:, None], sigma, n)[0].consistent
+        dof = satterthwaite([1.0, 1.0], [n, n * effective_ratio(slow)])
+        fair += not residual_tests(["c"], r[:, None], sigma, dof)[0].consistent
+    assert naive > 0.2 * trials
+    assert fair <= 0.05 * trials

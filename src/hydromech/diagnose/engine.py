@@ -36,7 +36,7 @@ from ..core.system import System
 from . import fitting
 from .candidates import EFFECTS, Candidate, Context, candidates_for
 from .localise import Located, locate
-from .noise import ChannelTest, noise_std, residual_tests
+from .noise import ChannelTest, noise_std, residual_tests, satterthwaite
 from .spectra import make_spectra, residual as band_residual
 from .recording import Recording, RecordingError, load_recording
 
@@ -363,6 +363,9 @@ class _Comparison:
     chaos_full: np.ndarray      # per channel: full-band change with the solver tolerance [SI]
     raw: np.ndarray             # the model's raw simulation of the whole record
     sse_jitter: float = 0.0     # spread of the judged SSE over realisations of its chaos
+    #: per channel: (band RMS, band dof, full-band dof) of the chaos (independent samples of
+    #: the difference of two realisations: it is correlated over many samples)
+    chaos_dof: tuple = ()
 
 
 def _run_raw(problem, values=None, rtol=None):
@@ -403,10 +406,16 @@ def _calibrate(setup: _Setup, problem: fitting.Problem, raw=None, values=None) -
     # the irreducible error: sensor noise in the band, what a change of the solver's
     # tolerance alone changes (stick-slip chatter drifts in phase: no model follows it sample
     # by sample, so such channels must weigh less) and the stated model tolerance
-    chaos = (np.std(p.filt(retuned) - sim, axis=0) if retuned is not None
-             else np.zeros(len(out)))
-    chaos_full = (np.std(retuned - raw, axis=0) if retuned is not None
-                  else np.zeros(len(out)))
+    n = raw.shape[0]
+    if retuned is not None:
+        d_band, d_full = p.filt(retuned) - sim, retuned - raw
+        chaos, chaos_full = np.std(d_band, axis=0), np.std(d_full, axis=0)
+        chaos_dof = (chaos,
+                     np.array([n * fitting.effective_ratio(d_band[:, j]) for j in range(len(out))]),
+                     np.array([n * fitting.effective_ratio(d_full[:, j]) for j in range(len(out))]))
+    else:
+        chaos = chaos_full = np.zeros(len(out))
+        chaos_dof = (chaos, np.full(len(out), float(n)), np.full(len(out), float(n)))
     band_noise = setup.noise * (1 + NOISE_TOLERANCE) * np.sqrt(min(1.0, 2 * f_c * dt))
     sigma = np.sqrt(chaos**2 + band_noise**2 + (MODEL_TOLERANCE * setup.scale) ** 2)
     sigma = np.maximum(sigma, 1e-12 * setup.scale)
@@ -421,7 +430,7 @@ def _calibrate(setup: _Setup, problem: fitting.Problem, raw=None, values=None) -
         third = _run_raw(problem, values, rtol=(problem.rtol or 1e-6) * 0.03)
         runs = [r for r in (raw, retuned, third) if r is not None]
         jitter = float(np.std([fitting.sse(p, r, setup.valid) for r in runs], ddof=1))
-    return _Comparison(p, f_c, chaos_full, raw, jitter)
+    return _Comparison(p, f_c, chaos_full, raw, jitter, chaos_dof)
 
 
 # ---- step 3: is the model consistent with the recording? --------------------------------------
@@ -432,12 +441,19 @@ def _judge(setup: _Setup, comp: _Comparison, raw=None) -> dict:
     tolerance).  Returns {channel: ChannelTest}, the worse of the two tests per channel."""
     raw = comp.raw if raw is None else raw
     p, dt, n = comp.problem, setup.dt, setup.grid.size
+    chaos_band, dof_band, dof_full = comp.chaos_dof
+    # independent samples: white noise has n (n 2 f_c dt in the band), the chaos far fewer
+    n_band = n * min(1.0, 2 * comp.f_c * dt)
+    rest_band = np.maximum(p.sigma**2 - chaos_band**2, 0.0)
     band = residual_tests(setup.outputs, p.filt(raw) - p.data, p.sigma,
-                          n * min(1.0, 2 * comp.f_c * dt))
-    sigma_full = np.sqrt((setup.noise * (1 + NOISE_TOLERANCE)) ** 2 + comp.chaos_full**2
-                         + (MODEL_TOLERANCE * setup.scale) ** 2)
+                          [satterthwaite([rest_band[j], chaos_band[j] ** 2],
+                                         [n_band, dof_band[j]]) for j in range(p.sigma.size)])
+    white = (setup.noise * (1 + NOISE_TOLERANCE)) ** 2 + (MODEL_TOLERANCE * setup.scale) ** 2
+    sigma_full = np.sqrt(white + comp.chaos_full**2)
     full = residual_tests(setup.outputs, raw - setup.data,
-                          np.maximum(sigma_full, 1e-12 * setup.scale), n)
+                          np.maximum(sigma_full, 1e-12 * setup.scale),
+                          [satterthwaite([white[j], comp.chaos_full[j] ** 2], [n, dof_full[j]])
+                           for j in range(white.size)])
     def worse(a: ChannelTest, b: ChannelTest) -> ChannelTest:
         if a.consistent != b.consistent:
             return b if a.consistent else a

@@ -109,21 +109,35 @@ class ChannelTest:
                 "n_eff": self.n_eff, "consistent": self.consistent}
 
 
-def residual_tests(channels, resid: np.ndarray, sigma: np.ndarray, n_eff: float,
+def satterthwaite(parts, dofs) -> float:
+    """Effective degrees of freedom of a sum of variance components ``parts`` (variances),
+    each estimated with ``dofs`` independent samples: 1 / sum (w_i^2 / n_i), w_i the share of
+    each part (Satterthwaite).  A residual made of white noise (n samples) and of a chaotic
+    component correlated over many samples (few independent ones) has few."""
+    parts = np.asarray(parts, float)
+    total = parts.sum()
+    if total <= 0:
+        return float(np.max(dofs))
+    w = parts / total
+    return float(1.0 / np.sum(w**2 / np.maximum(np.asarray(dofs, float), 1.0)))
+
+
+def residual_tests(channels, resid: np.ndarray, sigma: np.ndarray, n_eff,
                    alpha: float = ALPHA) -> list[ChannelTest]:
     """Chi-square test of every channel's residual ``resid`` (n, n_channels) against its
-    irreducible error ``sigma`` (n_channels,) with ``n_eff`` independent samples per channel;
-    Bonferroni-corrected over the channels."""
+    irreducible error ``sigma`` (n_channels,) with ``n_eff`` independent samples (a number,
+    or one per channel); Bonferroni-corrected over the channels."""
     from scipy.stats import chi2
     n = resid.shape[0]
-    n_eff = float(np.clip(n_eff, 2.0, n))
+    n_effs = np.broadcast_to(np.asarray(n_eff, float), (len(channels),))
     a = alpha / max(len(channels), 1)
-    thr = float(chi2.ppf(1.0 - a, n_eff))
     out = []
     for j, ch in enumerate(channels):
+        m = float(np.clip(n_effs[j], 2.0, n))
+        thr = float(chi2.ppf(1.0 - a, m))
         r = resid[:, j]
         rms = float(np.sqrt(np.mean(r**2)))
         s = float(sigma[j])
-        stat = float(np.mean((r / s) ** 2) * n_eff) if s > 0 else float("inf")
-        out.append(ChannelTest(ch, rms, s, n_eff, stat, thr))
+        stat = float(np.mean((r / s) ** 2) * m) if s > 0 else float("inf")
+        out.append(ChannelTest(ch, rms, s, m, stat, thr))
     return out
