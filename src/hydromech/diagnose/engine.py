@@ -405,18 +405,30 @@ def _calibrate(setup: _Setup, problem: fitting.Problem, raw=None, values=None) -
     sim = p.filt(raw)
     # the irreducible error: sensor noise in the band, what a change of the solver's
     # tolerance alone changes (stick-slip chatter drifts in phase: no model follows it sample
-    # by sample, so such channels must weigh less) and the stated model tolerance
+    # by sample, so such channels must weigh less) and the stated model tolerance.  Where the
+    # tolerance changes anything, a third realisation (another tolerance) is drawn and the
+    # largest difference of the three pairs taken: one perturbation may part the runs less
+    # than another does
     n = raw.shape[0]
-    if retuned is not None:
-        d_band, d_full = p.filt(retuned) - sim, retuned - raw
-        chaos, chaos_full = np.std(d_band, axis=0), np.std(d_full, axis=0)
-        chaos_dof = (chaos,
-                     np.array([n * fitting.effective_ratio(d_band[:, j]) for j in range(len(out))]),
-                     np.array([n * fitting.effective_ratio(d_full[:, j]) for j in range(len(out))]))
-    else:
-        chaos = chaos_full = np.zeros(len(out))
-        chaos_dof = (chaos, np.full(len(out), float(n)), np.full(len(out), float(n)))
+    runs = [r for r in (raw, retuned) if r is not None]
     band_noise = setup.noise * (1 + NOISE_TOLERANCE) * np.sqrt(min(1.0, 2 * f_c * dt))
+    if len(runs) == 2 and np.any(np.std(p.filt(retuned) - sim, axis=0) > 0.1 * band_noise):
+        third = _run_raw(problem, values, rtol=(problem.rtol or 1e-6) * 0.03)
+        runs += [third] if third is not None else []
+    zeros = np.zeros(len(out))
+    chaos, chaos_full = zeros, zeros
+    dof_band, dof_full = np.full(len(out), float(n)), np.full(len(out), float(n))
+    for a in range(len(runs)):
+        for b in range(a + 1, len(runs)):
+            d_band, d_full = p.filt(runs[b]) - p.filt(runs[a]), runs[b] - runs[a]
+            cb, cf = np.std(d_band, axis=0), np.std(d_full, axis=0)
+            for j in range(len(out)):
+                if cb[j] > chaos[j]:
+                    dof_band[j] = n * fitting.effective_ratio(d_band[:, j])
+                if cf[j] > chaos_full[j]:
+                    dof_full[j] = n * fitting.effective_ratio(d_full[:, j])
+            chaos, chaos_full = np.maximum(chaos, cb), np.maximum(chaos_full, cf)
+    chaos_dof = (chaos, dof_band, dof_full)
     sigma = np.sqrt(chaos**2 + band_noise**2 + (MODEL_TOLERANCE * setup.scale) ** 2)
     sigma = np.maximum(sigma, 1e-12 * setup.scale)
     ratio = float(np.mean([fitting.effective_ratio(sim[:, j] - data[:, j])
@@ -424,12 +436,9 @@ def _calibrate(setup: _Setup, problem: fitting.Problem, raw=None, values=None) -
     p = replace(p, sigma=sigma, n_eff_ratio=ratio, spectra=spec)
     # a chaotic model's judged error changes from one realisation of its chaos to the next
     # (any perturbation, a tolerance or a 0.01 % parameter change, re-draws it): an effect
-    # must pay more than that.  The spread from three realisations, when there is chaos.
-    jitter = 0.0
-    if retuned is not None and np.any(chaos > 0.1 * np.sqrt(band_noise**2 + 1e-300)):
-        third = _run_raw(problem, values, rtol=(problem.rtol or 1e-6) * 0.03)
-        runs = [r for r in (raw, retuned, third) if r is not None]
-        jitter = float(np.std([fitting.sse(p, r, setup.valid) for r in runs], ddof=1))
+    # must pay more than that spread
+    jitter = (float(np.std([fitting.sse(p, r, setup.valid) for r in runs], ddof=1))
+              if len(runs) == 3 else 0.0)
     return _Comparison(p, f_c, chaos_full, raw, jitter, chaos_dof)
 
 
