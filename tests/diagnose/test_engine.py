@@ -112,3 +112,18 @@ def test_cli_passes_set_to_build_and_names_the_verdict(tmp_path):
                           str(tmp_path / "x.fmu"), "--set", "gain=2"],
                          capture_output=True, text=True, timeout=600)
     assert bad.returncode != 0 and "gain" in bad.stderr and "k, T" in bad.stderr
+
+
+def _square_or_crash(x):
+    """A job that kills its own worker process for x == 2 (as a crash in an FMU would)."""
+    import os
+    import signal
+    if x == 2:
+        os.kill(os.getpid(), signal.SIGKILL)
+    return x * x
+
+
+def test_a_job_that_crashes_its_worker_costs_that_job_only():
+    from hydromech.diagnose.fitting import Pool
+    out = Pool(2).map(_square_or_crash, [1, 2, 3, 4], on_crash=lambda job: "crashed")
+    assert out == [1, "crashed", 9, 16]

@@ -411,81 +411,43 @@ def crashed_fit(args):
                      message="the worker process died while fitting (a crash in the FMU)")
 
 
-class _main_hidden:
-    """While workers start, the user's main script is hidden from them: the jobs need only
-    hydromech, and a script without an ``if __name__ == "__main__"`` guard would otherwise be
-    run again in every spawned worker (and start a diagnosis of its own there)."""
+class _Direct:
+    """The setup of a diagnosis worker (see study.backends.LocalPool.imap): its task is the
+    job function itself."""
 
-    def __enter__(self):
-        import sys
-        self.main = sys.modules.get("__main__")
-        self.saved = {k: getattr(self.main, k) for k in ("__file__", "__spec__")
-                      if self.main is not None and hasattr(self.main, k)}
-        if "__file__" in self.saved:
-            del self.main.__file__
-        if "__spec__" in self.saved:
-            self.main.__spec__ = None
+    def __init__(self, fn):
+        self.fn = fn
 
-    def __exit__(self, *exc):
-        for k, v in self.saved.items():
-            setattr(self.main, k, v)
+    def __call__(self):
+        return self.fn
 
 
 class Pool:
-    """Worker processes for screening and fits, started by a fork server on Linux and spawned
-    elsewhere (never a raw fork of a process that holds FMU instances and threads).  A job
-    whose worker dies (a crash inside an FMU) costs that job only: the jobs the broken pool
-    lost are run again one per fresh worker, and the one that crashes again is reported by
-    ``on_crash``."""
+    """The diagnosis' jobs (screening, fits) on hydromech's one process pool
+    (study.backends.LocalPool: fork server on Linux, spawn elsewhere, never a raw fork of a
+    process that holds FMU instances).  A job whose worker dies (a crash inside an FMU) costs
+    that job only: ``on_crash`` says what it yields; the other jobs go on."""
 
     def __init__(self, processes=None):
         self.n = int(processes or os.cpu_count() or 1)
-        self._ex = None
-
-    def _context(self):
-        import multiprocessing as mp
-        import sys
-        if sys.platform.startswith("linux"):
-            ctx = mp.get_context("forkserver")
-            ctx.set_forkserver_preload([__name__])
-            return ctx
-        return mp.get_context("spawn")
-
-    def _executor(self, n):
-        from concurrent.futures import ProcessPoolExecutor
-        return ProcessPoolExecutor(max_workers=n, mp_context=self._context())
 
     def map(self, fn, jobs, on_crash, progress=None):
         """[fn(job) for job in jobs], computed in the workers, in order."""
-        from concurrent.futures.process import BrokenProcessPool
+        from ..study.backends import LocalPool
         jobs = list(jobs)
-        with _main_hidden():
-            if self._ex is None:
-                self._ex = self._executor(self.n)
-            futures = [self._ex.submit(fn, j) for j in jobs]
-        out, lost = [None] * len(jobs), []
-        for i, f in enumerate(futures):
-            try:
-                out[i] = f.result()
-            except BrokenProcessPool:
-                lost.append(i)
+        out = [None] * len(jobs)
+        if not jobs:
+            return out
+        workers = LocalPool(min(self.n, len(jobs)), preload=[__name__])
+        for done, (i, status, payload, _) in enumerate(
+                workers.imap(_Direct(fn), list(enumerate(jobs)), hide_main=True), 1):
+            out[i] = payload if status == "ok" else on_crash(jobs[i])
             if progress:
-                progress(i + 1, len(jobs))
-        if lost:
-            self._ex.shutdown(cancel_futures=True)
-            self._ex = None
-            for i in lost:                     # alone, so a crash names its job
-                with _main_hidden(), self._executor(1) as one:
-                    try:
-                        out[i] = one.submit(fn, jobs[i]).result()
-                    except BrokenProcessPool:
-                        out[i] = on_crash(jobs[i])
+                progress(done, len(jobs))
         return out
 
     def close(self):
-        if self._ex is not None:
-            self._ex.shutdown(cancel_futures=True)
-            self._ex = None
+        """Nothing stays open between map calls."""
 
     def __enter__(self):
         return self

@@ -75,15 +75,16 @@ class Serial:
 
 # ---- local worker processes --------------------------------------------------------------------
 
-def _local_worker(conn, path, guid, blob, environ):
+def _local_worker(conn, blob, environ):
     """Body of a local worker process: take the driver's environment (a fork server keeps the
-    one it started with), prepare the FMU once, then run points until told to stop (None) or
-    until the driver goes away (EOF)."""
+    one it started with), build the task function once from the pickled ``setup`` (e.g.
+    prepare the FMU), then run items until told to stop (None) or until the driver goes away
+    (EOF)."""
     try:
         os.environ.clear()
         os.environ.update(environ)
-        spec = pickle.loads(blob)
-        fmu = prepared_fmu(path, guid)
+        setup = pickle.loads(blob)
+        task = setup()
     except BaseException as exc:                      # noqa: BLE001 - reported to the driver
         conn.send(("init-error", f"{type(exc).__name__}: {exc}"))
         return
@@ -94,19 +95,29 @@ def _local_worker(conn, path, guid, blob, environ):
             return
         if msg is None:
             return
-        key, point = msg
-        conn.send(("result", execute(fmu, spec, key, point)))
+        conn.send(("result", task(msg[1])))
+
+
+class _StudyTask:
+    """The task of a study's worker: the FMU prepared once, then ``execute`` per point."""
+
+    def __init__(self, path, guid, spec):
+        self.path, self.guid, self.spec = path, guid, spec
+
+    def __call__(self):
+        fmu = prepared_fmu(self.path, self.guid)
+        spec = self.spec
+        return lambda key_point: execute(fmu, spec, *key_point)
 
 
 class _Slot:
-    def __init__(self, ctx, path, guid, blob):
+    def __init__(self, ctx, blob):
         self.conn, child = ctx.Pipe(duplex=True)
-        self.proc = ctx.Process(target=_local_worker,
-                                args=(child, path, guid, blob, dict(os.environ)),
-                                daemon=True, name="hydromech-study-worker")
+        self.proc = ctx.Process(target=_local_worker, args=(child, blob, dict(os.environ)),
+                                daemon=True, name="hydromech-worker")
         self.proc.start()
         child.close()
-        self.task = None           # (key, point) being run
+        self.task = None           # (key, item) being run
         self.t0 = 0.0
 
     def signal_stop(self, kill=False):
@@ -128,18 +139,23 @@ class _Slot:
 
 
 class LocalPool:
-    """``workers`` processes on this machine (default: all cores).
+    """``workers`` processes on this machine (default: all cores): the one process pool of
+    hydromech (studies run their points on it, the diagnosis its screening and fits).
 
     start_method: how they start; default 'forkserver' on Linux (a clean server process
     imports hydromech once, about a second for the first pool of this process, then forks
     every worker in milliseconds; safe when this process runs threads, e.g. a Dask client),
-    'spawn' elsewhere (a fresh interpreter per worker)."""
+    'spawn' elsewhere (a fresh interpreter per worker).  Each worker has its own pipe and the
+    pool knows which item each holds, so a worker that dies (a crash inside an FMU's C code)
+    or that must be killed (past its timeout) costs that one item, and is replaced."""
 
-    def __init__(self, workers=None, start_method=None):
+    def __init__(self, workers=None, start_method=None, preload=()):
         self.workers = int(workers) if workers else (os.cpu_count() or 1)
         if self.workers < 1:
             raise StudyError(f"study: workers must be >= 1, got {workers}")
         self.start_method = start_method
+        #: modules a fork server imports once for all its workers (when this pool starts it)
+        self.preload = [__name__, *preload]
         self.slots = []
 
     def _context(self):
@@ -148,79 +164,122 @@ class LocalPool:
             method = "forkserver" if sys.platform.startswith("linux") else "spawn"
         ctx = mp.get_context(method)
         if method == "forkserver":
-            ctx.set_forkserver_preload([__name__])     # takes effect when the server starts
+            ctx.set_forkserver_preload(self.preload)   # takes effect when the server starts
         return ctx
 
     def run(self, path, guid, spec, todo):
-        ctx = self._context()
-        blob = _dumps(spec)
-        queue = deque(todo)
+        """A study's points: yields their result dicts as they finish (a lost point as a
+        'crashed' or 'timeout' record)."""
         hard = None if spec.timeout is None else 1.5 * spec.timeout + 10.0
-        self.slots = [_Slot(ctx, path, guid, blob) for _ in range(min(self.workers, len(queue)))]
+        items = [(key, (key, point)) for key, point in todo]
+        for key, status, payload, elapsed in self.imap(_StudyTask(path, guid, spec), items,
+                                                       hard):
+            yield payload if status == "ok" else self._lost(key, status, payload, elapsed)
+
+    def imap(self, setup, items, timeout=None, hide_main=False):
+        """Run ``items`` [(key, item)] on the workers: each worker calls ``setup()`` once
+        (picklable; it returns the task function), then ``task(item)`` per item.  Yields
+        (key, status, result or message, elapsed [s]) as items finish; status 'ok',
+        'crashed' (the worker died) or 'timeout' (killed after ``timeout`` s).  hide_main:
+        start the workers without the user's main script (for tasks that need only
+        hydromech; a study's metric functions may live in that script)."""
+        ctx = self._context()
+        blob = _dumps(setup)
+        queue = deque(items)
+        hidden = _main_hidden if hide_main else _nothing
+        with hidden():
+            self.slots = [_Slot(ctx, blob) for _ in range(min(self.workers, len(queue)))]
         try:
             while True:
-                for s in self.slots:
-                    if s.task is None and queue:
-                        s.task, s.t0 = queue.popleft(), time.perf_counter()
-                        s.conn.send(s.task)
-                busy = [s for s in self.slots if s.task is not None]
+                for sl in self.slots:
+                    if sl.task is None and queue:
+                        sl.task, sl.t0 = queue.popleft(), time.perf_counter()
+                        sl.conn.send(sl.task)
+                busy = [sl for sl in self.slots if sl.task is not None]
                 if not busy:
                     return
-                ready = wait([s.conn for s in busy] + [s.proc.sentinel for s in busy],
+                ready = wait([sl.conn for sl in busy] + [sl.proc.sentinel for sl in busy],
                              timeout=0.5)
-                for s in busy:
-                    dead, why = False, ""
-                    if s.conn in ready:
+                for sl in busy:
+                    dead, why = False, "crashed"
+                    if sl.conn in ready:
                         try:
-                            kind, payload = s.conn.recv()
+                            kind, payload = sl.conn.recv()
                         except (EOFError, OSError):
                             dead = True
                         else:
                             if kind == "init-error":
                                 raise StudyError(f"study: a worker process could not start: "
                                                  f"{payload}")
-                            s.task = None
-                            yield payload
+                            key, sl.task = sl.task[0], None
+                            yield key, "ok", payload, time.perf_counter() - sl.t0
                             continue
-                    elif s.proc.sentinel in ready:
+                    elif sl.proc.sentinel in ready:
                         dead = True
-                    elif hard is not None and time.perf_counter() - s.t0 > hard:
-                        s.proc.kill()
+                    elif timeout is not None and time.perf_counter() - sl.t0 > timeout:
+                        sl.proc.kill()
                         dead, why = True, "timeout"
                     if dead:
-                        s.proc.join(2.0)
-                        yield self._lost(s, why)
-                        s.conn.close()
-                        i = self.slots.index(s)
+                        sl.proc.join(2.0)
+                        code = sl.proc.exitcode
+                        msg = ("" if why == "timeout" else
+                               f"worker process died (exit code {code}"
+                               + (f", signal {-code}" if code is not None and code < 0 else "")
+                               + ")")
+                        yield sl.task[0], why, msg, time.perf_counter() - sl.t0
+                        sl.task = None
+                        sl.conn.close()
+                        i = self.slots.index(sl)
                         if queue:
-                            self.slots[i] = _Slot(ctx, path, guid, blob)
+                            with hidden():
+                                self.slots[i] = _Slot(ctx, blob)
                         else:
                             del self.slots[i]
         finally:
             self.close()
 
     @staticmethod
-    def _lost(slot, why):
-        key, _ = slot.task
-        elapsed = time.perf_counter() - slot.t0
-        if why == "timeout":
+    def _lost(key, status, message, elapsed):
+        if status == "timeout":
             err = (f"timed out: the run did not stop and its worker was killed after "
                    f"{elapsed:.3g} s")
-            status = "timeout"
         else:
-            code = slot.proc.exitcode
-            err = (f"worker process died (exit code {code}"
-                   + (f", signal {-code}" if code is not None and code < 0 else "")
-                   + ") while running this point")
-            status = "crashed"
+            err = f"{message} while running this point"
         return {"key": key, "status": status, "error": err, "elapsed_s": elapsed}
 
     def close(self):
-        for s in self.slots:
-            s.signal_stop(kill=s.task is not None)
-        for s in self.slots:
-            s.reap()
+        for sl in self.slots:
+            sl.signal_stop(kill=sl.task is not None)
+        for sl in self.slots:
+            sl.reap()
         self.slots = []
+
+
+class _nothing:
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return None
+
+
+class _main_hidden:
+    """While workers start, the user's main script is hidden from them: the tasks need only
+    hydromech (and what the setup pickles), and a script without an ``if __name__ ==
+    "__main__"`` guard would otherwise run again in every spawned worker."""
+
+    def __enter__(self):
+        self.main = sys.modules.get("__main__")
+        self.saved = {k: getattr(self.main, k) for k in ("__file__", "__spec__")
+                      if self.main is not None and hasattr(self.main, k)}
+        if "__file__" in self.saved:
+            del self.main.__file__
+        if "__spec__" in self.saved:
+            self.main.__spec__ = None
+
+    def __exit__(self, *exc):
+        for k, v in self.saved.items():
+            setattr(self.main, k, v)
 
 
 # ---- Dask ------------------------------------------------------------------------------------
