@@ -10,6 +10,16 @@ import hydromech
 from hydromech.diagnose import play_back as played_back
 
 
+def excerpt(rec, t0=None, t1=None):
+    """The part of ``rec`` from t0 to t1 [s] (None: its start / end), its time starting at
+    0; ``rec`` itself when neither is given."""
+    from hydromech.diagnose import Recording
+    if t0 is None and t1 is None:
+        return rec
+    part = rec.segment(t0 or 0.0, rec.time[-1] if t1 is None else t1)
+    return Recording(part.time - part.time[0], part.channels, part.source, part.notes)
+
+
 def arx_modes(u, y, na, nb, nk, n=512):
     """Complex pole pairs [(f [cycles/sample], zeta [-])] of an ARX(na, nb, nk) model fitted by
     numpy least squares to samples 1..n: y_k + a_1 y_{k-1} + ... = b_1 u_{k-nk} + ..."""

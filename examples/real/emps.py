@@ -16,6 +16,7 @@ import numpy as np
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 from emps_model import FV, GTAU, KP, KV, M, build  # noqa: E402,F401
 
+import _playback
 from hydromech.diagnose.recording import Recording  # noqa: E402
 
 DATA = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "..", "shared",
@@ -34,10 +35,7 @@ def recording(path=None, t0=None, t1=None, pulses=False) -> Recording:
     names = ["qg", "qm", "vir"] + (["pulses_N"] if "pulses_N" in d else [])
     rec = Recording(d["t"].ravel().astype(float),
                     {n: d[n].ravel().astype(float) for n in names}, path)
-    if t0 is not None or t1 is not None:
-        rec = rec.segment(t0 or 0.0, rec.time[-1] if t1 is None else t1)
-        rec = Recording(rec.time - rec.time[0], rec.channels, rec.source, rec.notes)
-    return rec
+    return _playback.excerpt(rec, t0, t1)
 
 
 def idim_ls(rec: Recording, coulomb=True):

@@ -76,16 +76,14 @@ def recording(path=None, t0=None, t1=None) -> Recording:
     u, p = d["u"].ravel().astype(float), d["p"].ravel().astype(float)
     rec = Recording(np.arange(u.size, dtype=float), {"u": u, "p": p}, path,
                     ["Ts not given: 1 s per sample, frequencies in cycles/sample"])
-    if t0 is not None or t1 is not None:
-        rec = rec.segment(t0 or 0.0, rec.time[-1] if t1 is None else t1)
-        rec = Recording(rec.time - rec.time[0], rec.channels, rec.source, rec.notes)
-    return rec
+    return _playback.excerpt(rec, t0, t1)
 
 
 def arx_modes(u, y, na=2, nb=2, nk=1, n=512):
     """Complex pole pairs [(f [cycles/sample], zeta [-])] of ARX(na, nb, nk) by numpy least
     squares on samples 1..n (see _playback.arx_modes)."""
     return _playback.arx_modes(u, y, na, nb, nk, n)
+
 
 def lag_and_mode_fit(rec: Recording, n=512):
     """Output-error least squares (scipy lsim) of p = K w^2 / ((T s + 1)(s^2 + 2 zeta w s +

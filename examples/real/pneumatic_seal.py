@@ -26,6 +26,7 @@ import os
 
 import numpy as np
 
+import _playback
 from hydromech import System
 from hydromech.components import signal as sg
 from hydromech.components import translational as tr
@@ -91,10 +92,7 @@ def recording(path=None, bar=3, t0=None, t1=None, skip=15, dt=0.01) -> Recording
     rec = Recording(grid, {k: np.interp(grid, t, v) for k, v in ch.items()}, path,
                     [f"resampled to {1 / dt:g} Hz; longest pause {gaps.max():.3g} s bridged "
                      "linearly"])
-    if t0 is not None or t1 is not None:
-        rec = rec.segment(t0 or 0.0, grid[-1] if t1 is None else t1)
-        rec = Recording(rec.time - rec.time[0], rec.channels, rec.source, rec.notes)
-    return rec
+    return _playback.excerpt(rec, t0, t1)
 
 
 def friction_levels(rec: Recording, A=AREA):

@@ -56,16 +56,14 @@ def recording(path=None, t0=None, t1=None) -> Recording:
     d = np.loadtxt(path)
     rec = Recording(np.arange(d.shape[0], dtype=float), {"u": d[:, 0], "y": d[:, 1]}, path,
                     ["Ts not given: 1 s per sample, frequencies in cycles/sample"])
-    if t0 is not None or t1 is not None:
-        rec = rec.segment(t0 or 0.0, rec.time[-1] if t1 is None else t1)
-        rec = Recording(rec.time - rec.time[0], rec.channels, rec.source, rec.notes)
-    return rec
+    return _playback.excerpt(rec, t0, t1)
 
 
 def arx_modes(u, y, na=6, nb=7, nk=0, n=512):
     """Complex pole pairs [(f [cycles/sample], zeta [-])] of ARX(na, nb, nk) by numpy least
     squares on samples 1..n (see _playback.arx_modes)."""
     return _playback.arx_modes(u, y, na, nb, nk, n)
+
 
 def two_mode_fit(rec: Recording, n=512):
     """Output-error least squares (scipy lsim) of the rigid gain plus two modes,

@@ -22,6 +22,7 @@ import os
 
 import numpy as np
 
+import _playback
 from hydromech import System
 from hydromech.components import rotational as ro
 from hydromech.diagnose.recording import Recording
@@ -96,10 +97,7 @@ def recording(path=None, kp=800, part="free", t0=None, t1=None, dt=None) -> Reco
         ch.update(goal=d["goal_position"][k], torque_on=d["torque_enable"][k].astype(float))
     rec = Recording(grid, {n: np.interp(grid, t, v) for n, v in ch.items()}, path,
                     [f"irregular timestamps resampled to {1 / dt:.4g} Hz"])
-    if t0 is not None or t1 is not None:
-        rec = rec.segment(t0 or 0.0, grid[-1] if t1 is None else t1)
-        rec = Recording(rec.time - rec.time[0], rec.channels, rec.source, rec.notes)
-    return rec
+    return _playback.excerpt(rec, t0, t1)
 
 
 def swing(t, phi0, Fc=0.0, b=0.0, armature=M1["armature"], q_offset=M1["q_offset"],

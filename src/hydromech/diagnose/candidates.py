@@ -1289,7 +1289,7 @@ def structural_mode(system: System, ctx: Context) -> list[Candidate]:
         if not inertia > 0:
             continue
         dom = place.kind
-        key, unit = dom.inertia_param, dom.inertia_unit
+        key = dom.inertia_param
         name, k = _free_name(system, f"mode_{_slug(place.name)}")
 
         def build_place(s, rep=_ref(place.rep), name=name, m=0.2 * inertia, dom=dom, key=key):

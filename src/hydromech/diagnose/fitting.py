@@ -16,6 +16,7 @@ from scipy.optimize import least_squares
 
 from ..core.errors import SimulationError
 from .candidates import Candidate
+from .spectra import Spectra
 
 
 
@@ -34,7 +35,7 @@ class Problem:
     sos: np.ndarray | None = None   # zero-phase low-pass applied to simulations (data: already)
     sigma: np.ndarray | None = None  # per-channel irreducible error (noise + chaos) [SI]
     #: band-power comparison above the time-domain band where the model is chaotic (or None)
-    spectra: "Spectra | None" = None
+    spectra: Spectra | None = None
 
     @property
     def weight(self):
