@@ -15,7 +15,8 @@ import time
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "examples"))
 from demo_rig import build_rig  # noqa: E402
-from rig_recordings import PROOF_CASES, make_recording, proof_truth, proof_verdict  # noqa: E402
+from rig_recordings import (PROOF_CASES, improvement, make_recording, proof_truth,  # noqa: E402
+                            proof_verdict)  # noqa: E402
 
 import hydromech  # noqa: E402
 
@@ -34,11 +35,15 @@ def run_case(effect, work, T=8.0, friction=False, kind=None):
     d = hydromech.diagnose(model, rec, inputs=["reference"], outputs=CHANNELS,
                            workdir=os.path.join(work, effect), progress=False)
     dt = time.perf_counter() - t0
-    ok, _ = proof_verdict(effect, d)
+    ok, why = proof_verdict(effect, d, friction)
     got = d.missing[0].parameters.get(key) if (d.missing and key) else None
-    drop = max(d.nrmse_before[c] / max(d.nrmse_after[c], 1e-12) for c in d.channels)
+    if (friction and d.missing and d.missing[0].component == "friction"
+            and effect.startswith("friction")):
+        from demo_rig import PARAMETERS       # a refit of the rig's own friction: totals
+        truth = truth + PARAMETERS["updated"]["F_c"]
+    drop, excess = improvement(d)
     return dict(effect=effect, kind=kind, found=d.missing[0].effect if d.missing else "none",
-                verdict=d.verdict,
+                verdict=d.verdict, why=why, excess=excess,
                 got=got, truth=truth, drop=drop, time=dt, ok=ok,
                 summary=d.summary() + "\n" + "\n".join(d.log))
 
@@ -52,15 +57,15 @@ def main(argv=None):
     ap.add_argument("--verbose", action="store_true", help="print each diagnosis' summary")
     args = ap.parse_args(argv)
     work = tempfile.mkdtemp(prefix="diagnose_cases_")
-    print("| concealed | excitation | found | parameter (fit / truth) | NRMSE drop | verdict "
-          "| time [s] | pass |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("| concealed | excitation | found | parameter (fit / truth) | NRMSE drop "
+          "| excess drop | verdict | time [s] | pass |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for effect in args.effects.split(","):
         r = run_case(effect, work, args.T, args.friction, args.kind)
         par = (f"{r['got']:.4g} / {r['truth']:.4g}" if isinstance(r["got"], float) else
                (f"- / {r['truth']:.4g}" if r["truth"] is not None else ""))
         print(f"| {effect} | {r['kind']} | {r['found']} | {par} | {r['drop']:.1f}x | "
-              f"{r['verdict']} | {r['time']:.0f} | {'yes' if r['ok'] else 'NO'} |", flush=True)
+              f"{r['excess']:.1f}x | {r['verdict']} | {r['time']:.0f} | {'yes' if r['ok'] else 'NO'} |", flush=True)
         if args.verbose:
             print("\n".join("    " + ln for ln in r["summary"].splitlines()), flush=True)
 

@@ -21,6 +21,9 @@ NOISE = {"u_valve": 1e-3, "x_spool": 1e-3, "x_piston": 2e-6, "F_loadcell": 5.0, 
          "p_B": 2e4, "p_supply": 2e4}
 
 
+#: supply sag case: the line's pressure drop at the valve's rated flow over the supply pressure
+SAG_DROP = 0.04
+
 #: clamping length [m] of the 'parameter' case's truth (the model has RIG_SPEC's updated 3.1013)
 TRUE_L = 3.0
 
@@ -65,6 +68,17 @@ def truth_rig(effect: str, **rig):
         s.replace("cyl", hy.EntrainedAirCylinder("cyl", p_A0=old.vars["p_A"].start,
                                                  p_B0=old.vars["p_B"].start,
                                                  air_fraction=0.02, **p))
+    elif effect == "supply_sag":
+        # a supply line between the pressure source and the valve: its resistance drops
+        # SAG_DROP of the supply pressure at the valve's rated flow, its hose holds 0.5 l
+        v = s["valve"]
+        P_s = s["supply"].params["p"].value
+        q_rated = (v.params["C_d"].value * v.params["A_port"].value
+                   * np.sqrt(2 * P_s / v.params["rho"].value))
+        line = hy.LaminarResistance("true_line", R=SAG_DROP * P_s / q_rated)
+        s.insert(line, s["supply"].port, v.port_P, port_a="port_a", port_b="port_b")
+        hose = s.add(hy.Volume("true_hose", V=0.5e-3, p0=P_s))
+        s.connect(hose.port, v.port_P)
     elif effect == "friction":
         from hydromech.components import translational as tr
         g = s.add(tr.Fixed("true_ground"))
@@ -130,6 +144,7 @@ PROOF_CASES = {
     # entrained air only shows where the chamber pressure is low: a test at 50 bar supply
     "entrained_air": ("wide_sweep", "air_fraction", 0.02, None, {"P_s": 5e6}),
     "parameter": ("fatigue", "value", "f_scale", 1.0, {}),
+    "supply_sag": ("fatigue", "resistance", "sag", None, {}),
 }
 
 
@@ -139,13 +154,31 @@ def proof_truth(effect: str):
     if truth == "f_scale":
         from demo_rig import PARAMETERS
         truth = equivalent_f_scale(PARAMETERS["updated"]["L"], TRUE_L)
+    elif truth == "sag":
+        s = truth_rig("supply_sag", **rig)
+        truth = s["true_line"].params["R"].value
     return kind, key, truth, ref, rig
 
 
-def proof_verdict(effect: str, diagnosis) -> tuple[bool, str]:
+def improvement(diagnosis) -> tuple[float, float]:
+    """(NRMSE drop, excess drop) of the most improved channel: the whole-record NRMSE before
+    over after, and the residual above the irreducible error (noise, the model's own chaos,
+    tolerance) before over after (Diagnosis.excess_drop).  On a chattering rig the NRMSE of
+    force and pressure is floored by the chaos' own error, the excess is not."""
+    d = diagnosis
+    drop = max(d.nrmse_before[c] / max(d.nrmse_after[c], 1e-12) for c in d.channels)
+    excess = max(d.excess_drop().values(), default=1.0)
+    return drop, excess
+
+
+def proof_verdict(effect: str, diagnosis, friction: bool = False) -> tuple[bool, str]:
     """Whether a diagnosis of the proof case passes: the top answer names the concealed
-    effect, its principal parameter lies within 20 % of the truth, and the NRMSE of the most
-    improved channel drops at least 5x; for 'none', nothing is reported."""
+    effect, its principal parameter lies within 20 % of the truth, and the most improved
+    channel's error drops at least 5x (friction-free: the NRMSE; friction on, where the
+    chatter floors the NRMSE: the excess over the irreducible error); for 'none', nothing
+    is reported.  friction: the rig's own Stribeck friction is on in truth and model, so a
+    refit of that friction (component 'friction') answers in total levels: its truth is the
+    concealed level plus the model's own Coulomb level."""
     _, key, truth, ref, _ = proof_truth(effect)
     d = diagnosis
     if effect == "none":
@@ -155,9 +188,14 @@ def proof_verdict(effect: str, diagnosis) -> tuple[bool, str]:
         return False, "nothing reported"
     top = d.missing[0]
     got = top.parameters.get(key)
-    drop = max(d.nrmse_before[c] / max(d.nrmse_after[c], 1e-12) for c in d.channels)
+    if friction and top.component == "friction" and effect.startswith("friction"):
+        from demo_rig import PARAMETERS
+        truth = truth + PARAMETERS["updated"]["F_c"]
+    drop, excess = improvement(d)
     if not isinstance(got, float):
         return False, f"top answer {top.effect} has no {key}"
     err = abs((got - ref) / (truth - ref) - 1) if ref is not None else abs(got / truth - 1)
-    ok = top.effect == effect and err <= 0.2 and drop >= 5
-    return ok, f"{top.effect}, {key} {got:.4g} (truth {truth:.4g}), NRMSE drop {drop:.1f}x"
+    shown = excess if friction else drop
+    ok = top.effect == effect and err <= 0.2 and shown >= 5
+    return ok, (f"{top.effect}, {key} {got:.4g} (truth {truth:.4g}), NRMSE drop {drop:.1f}x, "
+                f"excess drop {excess:.1f}x")

@@ -69,3 +69,17 @@ def test_a_slowly_varying_component_counts_with_its_own_few_independent_samples(
         fair += not residual_tests(["c"], r[:, None], sigma, dof)[0].consistent
     assert naive > 0.2 * trials
     assert fair <= 0.05 * trials
+
+
+def test_excess_is_the_part_of_the_residual_above_the_irreducible_error():
+    """A residual made of the irreducible error (std 1) plus an independent model error of
+    std 2: the excess recovers the model error's 2 (variances add), where the ratio is
+    sqrt(5); a residual of irreducible error alone has almost none (its ratio is 1 within
+    3 / sqrt(2 n) = 0.005, so its excess is below sqrt(2 * 0.005) = 0.1)."""
+    rng = np.random.default_rng(11)
+    n = 200_000
+    noise, error = rng.normal(0, 1.0, n), rng.normal(0, 2.0, n)
+    t = residual_tests(["c"], (noise + error)[:, None], np.array([1.0]), n)[0]
+    assert abs(t.ratio - np.sqrt(5.0)) < 0.01
+    assert abs(t.excess - 2.0) < 0.02
+    assert residual_tests(["c"], noise[:, None], np.array([1.0]), n)[0].excess < 0.1

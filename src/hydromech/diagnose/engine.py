@@ -120,6 +120,23 @@ class Diagnosis:
     nrmse_full_after: dict = field(default_factory=dict)
     #: residual RMS at the largest quarter of |signal| over the smallest quarter, per channel
     amplitude_dependence: dict = field(default_factory=dict)
+    #: the same test as ``tests`` for the nominal model, judged in the final model's
+    #: comparison (its band, irreducible error and band powers): before / after on one scale
+    tests_before: dict = field(default_factory=dict)
+
+    def excess_drop(self) -> dict:
+        """{channel: excess before / excess after} (ChannelTest.excess: the residual above
+        the irreducible error, in units of it): the improvement measure that the model's own
+        chaos does not floor, as the NRMSE is floored on a chattering channel; inf where the
+        final model's residual is all irreducible error and the nominal model's was not."""
+        out = {}
+        for ch, t in self.tests.items():
+            b = self.tests_before.get(ch)
+            if b is None:
+                continue
+            out[ch] = (b.excess / t.excess if t.excess > 0 else
+                       float("inf") if b.excess > 0 else 1.0)
+        return out
 
     @property
     def found(self) -> list[str]:
@@ -184,6 +201,8 @@ class Diagnosis:
                 "residual": {c: {**{k: _num(v) for k, v in t.to_dict().items()},
                                  "amplitude_dependence": _num(self.amplitude_dependence.get(c))}
                              for c, t in self.tests.items()},
+                "residual_before": {c: {k: _num(v) for k, v in t.to_dict().items()}
+                                    for c, t in self.tests_before.items()},
                 "remaining": [l.to_dict() for l in self.remaining],
                 "missing": missing,
                 "rejected": [m.to_dict() for m in self.rejected],
@@ -394,11 +413,6 @@ def _calibrate(setup: _Setup, problem: fitting.Problem, raw=None, values=None) -
     # where chaos, not noise, ends the time-domain band, channels that carry signal above it
     # are compared there in band powers
     chaotic = [j for j in range(len(out)) if f_sig[j] > 1.5 * f_c and f_rep < f_sig[j]]
-    spec = None
-    if chaotic and retuned is not None:
-        spec = make_spectra(setup.data, raw, retuned, chaotic, setup.blocks, 1.0 / dt, f_c,
-                            min(float(np.max(f_sig[chaotic])), 0.45 / dt), setup.noise,
-                            MODEL_TOLERANCE)
     p = replace(problem, sos=_lowpass(f_c, dt))
     data = p.filt(setup.data)
     p = replace(p, data=data)
@@ -429,6 +443,11 @@ def _calibrate(setup: _Setup, problem: fitting.Problem, raw=None, values=None) -
                     dof_full[j] = n * fitting.effective_ratio(d_full[:, j])
             chaos, chaos_full = np.maximum(chaos, cb), np.maximum(chaos_full, cf)
     chaos_dof = (chaos, dof_band, dof_full)
+    spec = None
+    if chaotic and len(runs) > 1:
+        spec = make_spectra(setup.data, raw, runs[1:], chaotic, setup.blocks, 1.0 / dt, f_c,
+                            min(float(np.max(f_sig[chaotic])), 0.45 / dt), setup.noise,
+                            MODEL_TOLERANCE)
     sigma = np.sqrt(chaos**2 + band_noise**2 + (MODEL_TOLERANCE * setup.scale) ** 2)
     sigma = np.maximum(sigma, 1e-12 * setup.scale)
     ratio = float(np.mean([fitting.effective_ratio(sim[:, j] - data[:, j])
@@ -820,6 +839,7 @@ def _conclude(session, setup, system, base: _Model, model: _Model, accepted, rej
     nrmse_after = fitting.nrmse_by_channel(p, model.comp.raw, every)
     raw_p = replace(p, data=setup.data, sos=None)
     tests = _judge(setup, model.comp)
+    tests_before = tests if model is base else _judge(setup, model.comp, base.comp.raw)
     consistent = _consistent(tests)
     verdict = (("explained" if consistent else "improved") if accepted
                else ("consistent" if consistent else "unexplained"))
@@ -857,7 +877,7 @@ def _conclude(session, setup, system, base: _Model, model: _Model, accepted, rej
         _time.perf_counter() - t_start, improved_fmu, log, verdict, tests, remaining,
         (0.0, float(model.comp.f_c)),
         fitting.nrmse_by_channel(raw_p, base.comp.raw, every),
-        fitting.nrmse_by_channel(raw_p, model.comp.raw, every), amp)
+        fitting.nrmse_by_channel(raw_p, model.comp.raw, every), amp, tests_before)
 
 
 

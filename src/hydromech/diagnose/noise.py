@@ -101,12 +101,20 @@ class ChannelTest:
         return self.rms / self.sigma if self.sigma > 0 else float("inf")
 
     @property
+    def excess(self) -> float:
+        """The residual above the irreducible error, in units of it: sqrt(max(ratio^2 - 1,
+        0)); 0 for a model whose residual is all noise, chaos and tolerance.  Unlike an
+        NRMSE it is not floored by the chaos, so its drop shows an improvement on a chaotic
+        channel."""
+        return float(np.sqrt(max(self.ratio**2 - 1.0, 0.0)))
+
+    @property
     def consistent(self) -> bool:
         return bool(self.statistic <= self.threshold)
 
     def to_dict(self) -> dict:
         return {"rms": self.rms, "sigma": self.sigma, "ratio": self.ratio,
-                "n_eff": self.n_eff, "consistent": self.consistent}
+                "excess": self.excess, "n_eff": self.n_eff, "consistent": self.consistent}
 
 
 def satterthwaite(parts, dofs) -> float:

@@ -79,9 +79,15 @@ def segments_in(block_len: int, nperseg: int) -> int:
 def make_spectra(data, raw, retuned, channels, blocks, fs, f_lo, f_hi, noise_std,
                  tolerance) -> Spectra | None:
     """The band-power comparison of ``channels`` between f_lo and f_hi [Hz] (None when that
-    band is empty); data: the recording on the grid, raw / retuned: the model's runs at two
-    solver tolerances, noise_std: sensor noise per channel [unit], tolerance: relative model
-    tolerance in amplitude."""
+    band is empty); data: the recording on the grid, raw: the model's run, retuned: its
+    other realisations (one array or a list: runs at other solver tolerances), noise_std:
+    sensor noise per channel [unit], tolerance: relative model tolerance in amplitude.
+
+    The chaos c_k of a band is the RMS log difference over every pair of realisations (the
+    model against the recording is one more such pair when the model is right).  A handful
+    of realisations estimates it poorly in any one band (a single difference lands below a
+    third of its spread one time in four), so each band's c_k is at least the median over
+    the channel's bands: the chatter drifts every band's power alike."""
     n_blocks = int(blocks.max()) + 1
     block_len = int(np.min(np.bincount(blocks)))
     if f_hi <= 1.2 * f_lo or not channels:
@@ -101,13 +107,18 @@ def make_spectra(data, raw, retuned, channels, blocks, fs, f_lo, f_hi, noise_std
     K = segments_in(block_len, nperseg) * (n_blocks // 2)
     est = 2.0 / (K * bins)                                  # (n_bands,)
     noise = 2.0 * np.asarray(noise_std)[sel] ** 2 / fs      # one-sided white PSD
+    others = ([] if retuned is None else [retuned] if isinstance(retuned, np.ndarray)
+              else [r for r in retuned if r is not None])
     chaos = np.zeros((len(sel), edges.size - 1))
-    if retuned is not None:
-        a = block_powers(raw[:, sel], blocks, n_blocks, fs, nperseg, edges)
-        b = block_powers(retuned[:, sel], blocks, n_blocks, fs, nperseg, edges)
-        pa = np.nanmean(a, axis=0) + noise[:, None] * np.diff(edges)
-        pb = np.nanmean(b, axis=0) + noise[:, None] * np.diff(edges)
-        chaos = np.abs(np.log(pa) - np.log(pb))
+    if others:
+        logs = []
+        for run in [raw] + others:
+            pw = block_powers(run[:, sel], blocks, n_blocks, fs, nperseg, edges)
+            logs.append(np.log(np.nanmean(pw, axis=0) + noise[:, None] * np.diff(edges)))
+        d2 = [(logs[a] - logs[b]) ** 2 for a in range(len(logs))
+              for b in range(a + 1, len(logs))]
+        chaos2 = np.mean(d2, axis=0)
+        chaos = np.sqrt(np.maximum(chaos2, np.median(chaos2, axis=1, keepdims=True)))
     sigma = np.sqrt(est[None, :] + chaos**2 + (2 * tolerance) ** 2)
     return Spectra(edges, tuple(sel), nperseg, fs, blocks, D, noise, sigma)
 
