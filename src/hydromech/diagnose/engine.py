@@ -527,30 +527,61 @@ class _Session:
         self.paths: dict = {}
         self.pool = fitting.pool(processes)
 
+    def _path(self, key) -> str:
+        safe = "".join(ch if ch.isalnum() else "_" for ch in key)[:80] or "base"
+        return os.path.join(self.dir, f"{len(self.paths):02d}_{safe}.fmu")
+
     def fmu(self, key, system: System) -> str:
         if key not in self.paths:
-            safe = "".join(ch if ch.isalnum() else "_" for ch in key)[:80] or "base"
-            path = os.path.join(self.dir, f"{len(self.paths):02d}_{safe}.fmu")
+            path = self._path(key)
             system.export_fmu(path, overwrite=True)
             self.paths[key] = path
         return self.paths[key]
 
+    def fmus(self, items) -> dict:
+        """{key: FMU path or the error that stopped its build} of every (key, System) in
+        ``items``, compiled on the worker pool (a compile is seconds of sympy and gcc: a
+        round's candidates compile side by side)."""
+        jobs, out = [], {}
+        for key, system in items:
+            if key in self.paths:
+                out[key] = self.paths[key]
+                continue
+            path = self._path(key)
+            self.paths[key] = path              # reserves the numbered name
+            jobs.append((key, system, path))
+        for (key, _, path), (ok, why) in zip(jobs, self.pool.map(
+                fitting.worker_export, [(system, path) for _, system, path in jobs],
+                fitting.crashed_export)):
+            if ok:
+                out[key] = path
+            else:
+                del self.paths[key]
+                out[key] = ModelError(why)
+        return out
+
     def close(self):
-        self.pool.close()
         fitting.RUNNERS.close()
 
 
 def _variants(session, model: _Model, cands, round_, log):
     """{key: (System, Problem)} of every candidate whose model builds and compiles."""
-    out = {}
+    built = {}
     for c in cands:
         try:
-            sys_c = c.build(model.system) if c.build else model.system
-            fmu = session.fmu(f"{round_}:{c.key}", sys_c) if c.build else model.fmu
+            built[c.key] = c.build(model.system) if c.build else model.system
         except Exception as exc:       # noqa: BLE001 - a candidate that cannot be built is out
             log.append(f"  {c.key}: not built ({type(exc).__name__}: {exc})")
+    by_key = {c.key: c for c in cands}
+    fmus = session.fmus([(f"{round_}:{k}", sys_c) for k, sys_c in built.items()
+                         if by_key[k].build])
+    out = {}
+    for k, sys_c in built.items():
+        fmu = fmus[f"{round_}:{k}"] if by_key[k].build else model.fmu
+        if isinstance(fmu, Exception):
+            log.append(f"  {k}: not built ({fmu})")
             continue
-        out[c.key] = (sys_c, replace(model.problem, fmu=fmu))
+        out[k] = (sys_c, replace(model.problem, fmu=fmu))
     return out
 
 
@@ -590,8 +621,8 @@ def _nested(r: fitting.FitResult, c: Candidate) -> bool:
     return abs(r.values[a] - r.values[b]) <= 2 * sd
 
 
-def _pinned(r: fitting.FitResult, c: Candidate) -> int:
-    """How many of the candidate's fitted parameters ended on a bound of their range."""
+def _pinned(r: fitting.FitResult) -> int:
+    """How many of the fitted parameters ended on a bound of their range."""
     return len(r.at_bound)
 
 
@@ -638,7 +669,7 @@ def _choose(results, cands, n_valid, ratio, log) -> _Choice:
     if not eligible:
         return _Choice(None, close, ranked, "the best fits end on a bound of their range "
                        f"({', '.join(c.key for _, c in close)})")
-    winner = min(eligible, key=lambda rc: (_pinned(*rc), rc[1].complexity, bic(rc)))
+    winner = min(eligible, key=lambda rc: (_pinned(rc[0]), rc[1].complexity, bic(rc)))
     return _Choice(winner, close, ranked)
 
 

@@ -16,7 +16,7 @@ from scipy.optimize import least_squares
 
 from ..core.errors import SimulationError
 from .candidates import Candidate
-from .spectra import Spectra
+from .spectra import Spectra, residual as band_residual
 
 
 
@@ -133,8 +133,7 @@ def residuals(problem: Problem, raw, mask) -> np.ndarray | None:
     r = ((problem.filt(raw) - problem.data[:n]) * problem.weight)[mask[:n]].ravel()
     if problem.spectra is None:
         return r
-    from .spectra import residual
-    return np.concatenate([r, residual(problem.spectra, raw, mask)])
+    return np.concatenate([r, band_residual(problem.spectra, raw, mask)])
 
 
 def sse(problem: Problem, raw, mask) -> float:
@@ -225,7 +224,7 @@ def fit(problem: Problem, cand: Candidate, x0=None, max_nfev: int = 30,
     stop = problem.grid[problem.train][-1]
     n_train = int(problem.train.sum()) * len(problem.outputs)
     spec = problem.spectra
-    size = n_train + (len(spec.channels) * spec.n_bands * 1 if spec is not None else 0)
+    size = n_train + (len(spec.channels) * spec.n_bands if spec is not None else 0)
 
     def residual(x):
         r = residuals(problem, simulate(problem, _values(cand, x), stop), problem.train)
@@ -302,7 +301,7 @@ def _rescan(problem: Problem, cand, r: FitResult, max_nfev: int) -> FitResult:
     x = np.array([p.to_unit(r.values[p.name]) for p in cand.params])
     lo, hi = p0.to_unit(p0.lower), p0.to_unit(p0.upper)
     stop = problem.grid[problem.train][-1]
-    best, best_x = r.sse_train, x
+    best, best_x, evaluations = r.sse_train, x, 0
     for width in (0.3, 0.03, 0.003):
         half = width if p0.log else width * (hi - lo)
         centre = best_x.copy()
@@ -310,6 +309,7 @@ def _rescan(problem: Problem, cand, r: FitResult, max_nfev: int) -> FitResult:
             xi = centre.copy()
             xi[0] = np.clip(centre[0] + d, lo, hi)
             s = sse(problem, simulate(problem, _values(cand, xi), stop), problem.train)
+            evaluations += 1
             if s < best:
                 best, best_x = s, xi
     if best_x is x:
@@ -321,7 +321,7 @@ def _rescan(problem: Problem, cand, r: FitResult, max_nfev: int) -> FitResult:
     values = _values(cand, best_x)
     full = simulate(problem, values)
     return FitResult(r.key, values, best, sse(problem, full, problem.valid),
-                     nrmse_by_channel(problem, full, problem.valid), r.std, r.nfev + 39,
+                     nrmse_by_channel(problem, full, problem.valid), r.std, r.nfev + evaluations + 1,
                      "coarse-to-fine scan of a rough residual", ok=bool(np.isfinite(best)))
 
 
@@ -401,6 +401,21 @@ def worker_polish(args):
     return fit(problem, cand, x0, max_nfev=80, diff_step=2e-3)
 
 
+def worker_export(args):
+    """Compile one candidate's System to its FMU: (True, '') or (False, what stopped it)."""
+    system, path = args
+    try:
+        system.export_fmu(path, overwrite=True)
+        return True, ""
+    except Exception as exc:        # noqa: BLE001 - a candidate that cannot be built is out
+        return False, f"{type(exc).__name__}: {exc}"
+
+
+def crashed_export(args):
+    """What a compile whose worker died yields."""
+    return False, "the worker process died while compiling"
+
+
 def crashed_screen(args):
     """What a screening job whose worker died yields: no candidate."""
     return args[1].key, float("inf"), None
@@ -447,14 +462,6 @@ class Pool:
                 progress(done, len(jobs))
         return out
 
-    def close(self):
-        """Nothing stays open between map calls."""
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
 
 
 def pool(processes=None) -> Pool:
