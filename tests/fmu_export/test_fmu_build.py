@@ -119,3 +119,32 @@ def test_runtime_compiles_without_warnings_under_strict_flags(tmp_path):
                            str(tmp_path / "hm_variables.c"), str(tmp_path / "model.c"),
                            "-o", str(tmp_path / "m.so"), "-lm"], capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
+
+
+def _msd_final_position(fmu):
+    res = simulate_fmu(str(fmu), stop_time=1.0, output=["s"], output_interval=0.01)
+    return float(res["s"][-1])
+
+
+def test_runtime_objects_are_compiled_once_and_reused(tmp_path, monkeypatch):
+    """The runtime's objects are cached under the hash of compiler, flags and runtime text:
+    a second build reuses them (same files, untouched), other flags make another entry, an
+    unwritable cache compiles in the build folder; every FMU simulates the same."""
+    cache = tmp_path / "cache"
+    monkeypatch.setenv("HYDROMECH_CACHE", str(cache))
+    first = build_fmu(models.msd_info(), tmp_path / "a.fmu")
+    entries = list((cache / "runtime").iterdir())
+    assert len(entries) == 1
+    objs = sorted(entries[0].glob("*.o"))
+    assert len(objs) == 5
+    stamps = [o.stat().st_mtime_ns for o in objs]
+    second = build_fmu(models.msd_info(), tmp_path / "b.fmu")
+    assert [o.stat().st_mtime_ns for o in objs] == stamps
+    third = build_fmu(models.msd_info(), tmp_path / "c.fmu", cflags=["-O1"])
+    assert len(list((cache / "runtime").iterdir())) == 2
+    blocked = tmp_path / "blocked"
+    blocked.write_text("a file where the cache folder would be")
+    monkeypatch.setenv("HYDROMECH_CACHE", str(blocked))
+    fourth = build_fmu(models.msd_info(), tmp_path / "d.fmu")
+    x = [_msd_final_position(f) for f in (first, second, third, fourth)]
+    assert max(x) - min(x) <= 1e-9 * max(abs(x[0]), 1e-12)

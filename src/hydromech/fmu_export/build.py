@@ -109,27 +109,84 @@ def _c_bound(x, sign: int) -> str:
 
 def _compile(cc: list[str], src: Path, library: Path, cflags: Sequence[str],
              model_cflags: Sequence[str] = ()) -> None:
-    sources = [str(src / name) for name in (*RUNTIME_SOURCES, *GENERATED_SOURCES)]
-    if not model_cflags:
-        _run_cc([*cc, *BASE_CFLAGS, *cflags, "-I", str(src), *sources, "-o", str(library), "-lm"],
-                library)
-        return
-    # model.c with its own flags, as an object compiled while the runtime is
-    model_c, model_o = str(src / "model.c"), str(src / "model.o")
+    """Compile the generated sources (model.c with ``model_cflags`` too) and link them with
+    the runtime's objects, which come from the runtime cache (:func:`_runtime_objects`)."""
     obj_flags = [f for f in BASE_CFLAGS if f != "-shared"]
+    model_c, model_o = str(src / "model.c"), str(src / "model.o")
     first = [*cc, *obj_flags, *cflags, *model_cflags, "-I", str(src), "-c", model_c, "-o", model_o]
-    rest = [s for s in sources if s != model_c]
     proc = _start_cc(first)
     try:
-        runtime_objs = []
-        for s in rest:     # the runtime's objects meanwhile (the link then only links)
-            o = s[:-2] + ".o"
-            _run_cc([*cc, *obj_flags, *cflags, "-I", str(src), "-c", s, "-o", o], library)
-            runtime_objs.append(o)
+        # the rest meanwhile: the variables table and the runtime (cached between builds)
+        objs = []
+        for name in GENERATED_SOURCES[1:]:
+            o = str(src / (name[:-2] + ".o"))
+            _run_cc([*cc, *obj_flags, *cflags, "-I", str(src), "-c", str(src / name), "-o", o],
+                    library)
+            objs.append(o)
+        objs += _runtime_objects(cc, src, library, [*obj_flags, *cflags])
     finally:
         _finish_cc(proc, first, library)
-    _run_cc([*cc, *BASE_CFLAGS, *cflags, *runtime_objs, model_o, "-o", str(library), "-lm"],
-            library)
+    _run_cc([*cc, *BASE_CFLAGS, *cflags, *objs, model_o, "-o", str(library), "-lm"], library)
+
+
+def _cache_dir() -> Path | None:
+    """hydromech's compiler cache ($HYDROMECH_CACHE, else $XDG_CACHE_HOME/hydromech, else
+    ~/.cache/hydromech), or None when it cannot be created (then nothing is cached)."""
+    root = os.environ.get("HYDROMECH_CACHE") or os.path.join(
+        os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache"),
+        "hydromech")
+    try:
+        os.makedirs(root, exist_ok=True)
+        return Path(root) if os.access(root, os.W_OK) else None
+    except OSError:
+        return None
+
+
+_COMPILER_IDS: dict = {}
+
+
+def _compiler_id(cc: list[str]) -> str:
+    """What identifies the compiler: its command and its --version text (memoised)."""
+    key = tuple(cc)
+    if key not in _COMPILER_IDS:
+        try:
+            out = subprocess.run([*cc, "--version"], capture_output=True, text=True,
+                                 timeout=60).stdout
+        except (OSError, subprocess.TimeoutExpired):
+            out = ""
+        _COMPILER_IDS[key] = shlex.join(cc) + "\n" + out
+    return _COMPILER_IDS[key]
+
+
+def _runtime_objects(cc, src: Path, library: Path, flags) -> list[str]:
+    """Object files of RUNTIME_SOURCES for these flags.  The runtime is the same for every
+    model, so its objects are compiled once per (compiler, flags, runtime source text) and
+    kept in the cache under the hash of all three; without a cache they are compiled into
+    ``src``.  A cache entry is written to a temporary name and renamed into place, so builds
+    running side by side never read a half-written object."""
+    import hashlib
+    h = hashlib.sha256(_compiler_id(cc).encode())
+    h.update(shlex.join(flags).encode())
+    for name in (*RUNTIME_SOURCES, *RUNTIME_HEADERS):
+        h.update(name.encode() + b"\0" + (src / name).read_bytes() + b"\0")
+    cache = _cache_dir()
+    where = cache / "runtime" / h.hexdigest()[:24] if cache is not None else None
+    if where is not None:
+        try:
+            where.mkdir(parents=True, exist_ok=True)
+        except OSError:
+            where = None
+    out = []
+    for name in RUNTIME_SOURCES:
+        obj = (where or src) / (name[:-2] + ".o")
+        if where is None or not obj.is_file():
+            tmp = obj.with_name(f".{obj.name}.{os.getpid()}.tmp") if where else obj
+            _run_cc([*cc, *flags, "-I", str(src), "-c", str(src / name), "-o", str(tmp)],
+                    library)
+            if where is not None:
+                os.replace(tmp, obj)
+        out.append(str(obj))
+    return out
 
 
 def _start_cc(cmd):
@@ -338,10 +395,7 @@ def build_fmu(info: ModelInfo, path: str | os.PathLike, *, overwrite: bool = Fal
         (src / "model.c").write_text(info.model_c, encoding="utf-8")
         (src / "hm_variables.c").write_text(variables_c(info), encoding="utf-8")
         library = Path(work) / f"{ident}{suffix}"
-        if info.model_cflags:
-            _compile(cc, src, library, list(cflags or ()), info.model_cflags)
-        else:
-            _compile(cc, src, library, list(cflags or ()))
+        _compile(cc, src, library, list(cflags or ()), info.model_cflags or ())
         check_layout(library, info)
 
         fd, tmp_name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".part")
