@@ -452,7 +452,7 @@ def _calibrate(setup: _Setup, problem: fitting.Problem, raw=None, values=None) -
     sigma = np.maximum(sigma, 1e-12 * setup.scale)
     ratio = float(np.mean([fitting.effective_ratio(sim[:, j] - data[:, j])
                            for j in range(len(out))]))
-    p = replace(p, sigma=sigma, n_eff_ratio=ratio, spectra=spec)
+    p = replace(p, sigma=sigma, n_eff_ratio=ratio, spectra=spec, chaos=chaos)
     # a chaotic model's judged error changes from one realisation of its chaos to the next
     # (any perturbation, a tolerance or a 0.01 % parameter change, re-draws it): an effect
     # must pay more than that spread
@@ -590,12 +590,14 @@ def _screen(session, cands, variants, progress) -> dict:
     jobs = [(variants[c.key][1], c.spec()) for c in cands]
     res = session.pool.map(fitting.worker_screen, jobs, fitting.crashed_screen,
                            lambda i, n: progress(i, n, "screening"))
-    return {key: (s, x) for key, s, x in res}
+    return {key: (s, x, own) for key, s, x, own in res}
 
 
 def _fit(session, cands, variants, screened, progress) -> dict:
     """{key: FitResult} of the least-squares fits of ``cands`` from their screened starts."""
-    jobs = [(variants[c.key][1], c.spec(), screened[c.key][1]) for c in cands]
+    # a candidate that chatters more than the model is fitted and judged with its own error
+    jobs = [(fitting.with_own_sigma(variants[c.key][1], screened[c.key][2]), c.spec(),
+             screened[c.key][1]) for c in cands]
     res = session.pool.map(fitting.worker_fit, jobs, fitting.crashed_fit,
                            lambda i, n: progress(i, n, "fitting"))
     return {r.key: r for r in res}

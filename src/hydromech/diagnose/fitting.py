@@ -36,6 +36,11 @@ class Problem:
     sigma: np.ndarray | None = None  # per-channel irreducible error (noise + chaos) [SI]
     #: band-power comparison above the time-domain band where the model is chaotic (or None)
     spectra: Spectra | None = None
+    #: per channel: the part of ``sigma`` that is the model's own chaos in the band [SI]
+    chaos: np.ndarray | None = None
+    #: per channel: the irreducible error of the model the search stands at, when ``sigma``
+    #: is a candidate's own (larger: it chatters more); see :func:`sse`
+    sigma_ref: np.ndarray | None = None
 
     @property
     def weight(self):
@@ -137,10 +142,60 @@ def residuals(problem: Problem, raw, mask) -> np.ndarray | None:
 
 
 def sse(problem: Problem, raw, mask) -> float:
-    """Sum of squared weighted residuals (see :func:`residuals`); inf for a failed run."""
+    """Sum of squared weighted residuals (see :func:`residuals`); inf for a failed run.
+
+    Where the problem carries a candidate's own irreducible error (``sigma_ref`` set: the
+    candidate chatters more than the model the search stands at), the sum is -2 log L of
+    Gaussian residuals up to the same constant as the reference's: each channel's squared
+    residuals in units of its own sigma plus n log(sigma^2 / sigma_ref^2) for its n
+    time-domain samples.  A model cannot explain a mismatch by chattering more: its larger
+    error pays in the logarithm."""
     r = residuals(problem, raw, mask)
     with np.errstate(over="ignore"):         # a run far off is just that: inf
-        return float("inf") if r is None else float(np.sum(r**2))
+        if r is None:
+            return float("inf")
+        return float(np.sum(r**2)) + own_error_penalty(problem, raw.shape[0], mask)
+
+
+def own_error_penalty(problem: Problem, n: int, mask) -> float:
+    """sum over channels of n_mask log(sigma^2 / sigma_ref^2): see :func:`sse` (0 without a
+    candidate's own sigma)."""
+    if problem.sigma_ref is None or problem.sigma is None:
+        return 0.0
+    k = int(np.count_nonzero(mask[:n]))
+    return float(k * np.sum(np.log(problem.sigma**2 / problem.sigma_ref**2)))
+
+
+def is_chaotic(problem: Problem) -> bool:
+    """Whether the model the problem was calibrated on chatters (its comparison needed band
+    powers): only then may a candidate's own chaos differ enough to need measuring."""
+    return problem.spectra is not None and problem.chaos is not None
+
+
+def own_sigma(problem: Problem, values: dict, stop) -> np.ndarray | None:
+    """A candidate's own irreducible error per channel at ``values``: the problem's sigma
+    with the reference model's chaos replaced by the candidate's (two runs at solver
+    tolerances 10x apart, in the band), never below the reference's sigma; None when a run
+    fails.  Play or an added friction can make the model chatter in a band where it did not:
+    judged against the reference's error the true effect would look wrong."""
+    a = simulate(problem, values, stop)
+    b = simulate(problem, values, stop, rtol=(problem.rtol or 1e-6) * 0.1)
+    if a is None or b is None or a.shape != b.shape or not np.all(np.isfinite(b)):
+        return None
+    c = np.std(problem.filt(b) - problem.filt(a), axis=0)
+    ref = problem.sigma_ref if problem.sigma_ref is not None else problem.sigma
+    own = np.sqrt(np.maximum(ref**2 - problem.chaos**2, 0.0) + c**2)
+    return np.maximum(own, ref)
+
+
+def with_own_sigma(problem: Problem, sigma) -> Problem:
+    """The problem judged with a candidate's own irreducible error ``sigma`` (None: as is)."""
+    if sigma is None:
+        return problem
+    ref = problem.sigma_ref if problem.sigma_ref is not None else problem.sigma
+    if np.all(sigma <= ref):
+        return problem
+    return replace(problem, sigma=np.asarray(sigma, float), sigma_ref=ref)
 
 
 def nrmse_by_channel(problem: Problem, raw, mask) -> dict:
@@ -212,6 +267,22 @@ def screen(problem: Problem, cand: Candidate) -> tuple[float, np.ndarray]:
     return best
 
 
+def screen_own(problem: Problem, cand: Candidate) -> tuple[float, np.ndarray, object]:
+    """:func:`screen`, and on a chaotic problem the candidate judged with its own chaos
+    (:func:`own_sigma` at its best start, the SSE there with :func:`sse`'s log term): returns
+    (SSE, start, own sigma or None)."""
+    s, x = screen(problem, cand)
+    if not is_chaotic(problem) or x is None or not np.isfinite(s):
+        return s, x, None
+    stop = problem.grid[problem.train][-1]
+    own = own_sigma(problem, _values(cand, x), stop)
+    p = with_own_sigma(problem, own)
+    if p is problem:
+        return s, x, None
+    s_own = sse(p, simulate(p, _values(cand, x), stop), problem.train)
+    return (s_own, x, p.sigma) if s_own < s else (s, x, None)
+
+
 def fit(problem: Problem, cand: Candidate, x0=None, max_nfev: int = 30,
         diff_step: float = 1e-2) -> FitResult:
     """Least-squares fit of ``cand``'s parameters on the training data; diff_step: the
@@ -223,6 +294,7 @@ def fit(problem: Problem, cand: Candidate, x0=None, max_nfev: int = 30,
     x0 = np.clip(x0, lo + 1e-9 * (hi - lo), hi - 1e-9 * (hi - lo))
     stop = problem.grid[problem.train][-1]
     n_train = int(problem.train.sum()) * len(problem.outputs)
+    log_term = own_error_penalty(problem, problem.grid.size, problem.train)
     spec = problem.spectra
     size = n_train + (len(spec.channels) * spec.n_bands if spec is not None else 0)
 
@@ -242,7 +314,7 @@ def fit(problem: Problem, cand: Candidate, x0=None, max_nfev: int = 30,
                          message=str(exc))
     values = _values(cand, res.x)
     full = simulate(problem, values)
-    s_train = float(2 * res.cost)
+    s_train = float(2 * res.cost) + log_term
     s_valid = sse(problem, full, problem.valid)
     # parameter uncertainty from the Gauss-Newton covariance, inflated for correlated samples
     std = {}
@@ -384,8 +456,8 @@ def effective_ratio(resid: np.ndarray) -> float:
 
 def worker_screen(args):
     problem, cand = args
-    s, x = screen(problem, cand)
-    return cand.key, s, x
+    s, x, own = screen_own(problem, cand)
+    return cand.key, s, x, own
 
 
 def worker_fit(args):
@@ -418,7 +490,7 @@ def crashed_export(args):
 
 def crashed_screen(args):
     """What a screening job whose worker died yields: no candidate."""
-    return args[1].key, float("inf"), None
+    return args[1].key, float("inf"), None, None
 
 
 def crashed_fit(args):
