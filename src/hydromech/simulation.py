@@ -6,9 +6,8 @@ import os
 
 import numpy as np
 
-from .fmi_log import keep_logger_alive
-
 from .core.errors import SimulationError
+from .host import FmuHost
 
 log = logging.getLogger(__name__)
 # FMI status -> logging level; discards and errors also end up in the SimulationError
@@ -53,54 +52,54 @@ def simulate(fmu, stop_time: float = 1.0, *, start_time: float = 0.0, start_valu
     messages: list[tuple[int, str, str]] = []
     user_logger = kwargs.pop("logger", None)
 
-    def logger(env, instance, status, category, message):
-        text = _text(message)
-        messages.append((int(status), _text(category), text))
-        log.log(_LEVELS.get(int(status), logging.ERROR), "%s: %s", name, text)
-        if user_logger is not None:
-            user_logger(env, instance, status, category, message)
+    def on_message(status, category, text):
+        messages.append((status, category, text))
+        log.log(_LEVELS.get(status, logging.ERROR), "%s: %s", name, text)
+        if user_logger is not None:         # fmpy's logger signature, as fmpy would call it
+            user_logger(None, host.name.encode(), status, category.encode(), text.encode())
 
-    if fast:
-        if fmi_type != "CoSimulation" or set(kwargs) - {"timeout"}:
-            raise ValueError("simulate(fast=True) runs Co-Simulation only, without fmpy's "
-                             f"options {sorted(set(kwargs) - {'timeout'})}")
-        try:
-            result = _simulate_fast(path, start_time, stop_time, start_values or {}, output,
-                                    input, output_interval, tolerance, logger)
-        except Exception as exc:
-            raise _failure(f"simulation of {name} failed", exc, messages) from exc
-        finally:
-            keep_logger_alive()      # fmpy's log proxy pointed at this call's logger
-        _check_result(result, name, stop_time, messages)
-        return result
+    if fast and (fmi_type != "CoSimulation" or set(kwargs) - {"timeout"}):
+        raise ValueError("simulate(fast=True) runs Co-Simulation only, without fmpy's "
+                         f"options {sorted(set(kwargs) - {'timeout'})}")
+    kwargs.pop("fmu_instance", None)        # the host's instance is the one simulated
+    host = None
     try:
-        result = fmpy.simulate_fmu(path, start_time=start_time, stop_time=stop_time,
-                                   start_values=start_values or {}, output=output, input=input,
-                                   fmi_type=fmi_type, output_interval=output_interval,
-                                   step_size=step_size, relative_tolerance=tolerance,
-                                   solver=solver, logger=logger, **kwargs)
+        host = FmuHost(path, fmi_type, name="simulate", on_message=on_message,
+                       model_description=kwargs.pop("model_description", None),
+                       visible=kwargs.pop("visible", False),
+                       logging_on=kwargs.pop("debug_logging", False),
+                       fmi_call_logger=kwargs.pop("fmi_call_logger", None))
+        with host:
+            if fast:
+                result = _simulate_fast(host, start_time, stop_time, start_values or {},
+                                        output, input, output_interval, tolerance)
+            else:
+                # fmpy's loop on the host's instance and extraction folder (fmpy neither
+                # extracts nor instantiates again, and its log proxy stays on hydromech's)
+                result = fmpy.simulate_fmu(host.unzipdir, start_time=start_time,
+                                           stop_time=stop_time,
+                                           start_values=start_values or {}, output=output,
+                                           input=input, fmi_type=host.interface,
+                                           output_interval=output_interval,
+                                           step_size=step_size, relative_tolerance=tolerance,
+                                           solver=solver, model_description=host.md,
+                                           fmu_instance=host.fmu, **kwargs)
+                host.terminated = kwargs.get("terminate", True)
     except Exception as exc:     # fmpy raises plain Exceptions for FMI errors
         raise _failure(f"simulation of {name} failed", exc, messages) from exc
-    finally:
-        keep_logger_alive()          # fmpy's log proxy pointed at this call's logger
     _check_result(result, name, stop_time, messages)
     return result
 
 
-def _simulate_fast(path, start_time, stop_time, start_values, output, input, output_interval,
-                   tolerance, logger):
-    """fmpy's Co-Simulation loop (simulateCS) with the loop itself in the FMU: instantiation,
-    start values and inputs through fmpy, every communication step in hm_run_table."""
-    import ctypes
-    import shutil
-
-    from fmpy import extract, read_model_description
-    from fmpy.simulation import (Input, apply_start_values, auto_interval, instantiate_fmu,
+def _simulate_fast(host, start_time, stop_time, start_values, output, input, output_interval,
+                   tolerance):
+    """fmpy's Co-Simulation loop (simulateCS) with the loop itself in the FMU: start values
+    and inputs through fmpy, every communication step in hm_run_table (on the instance of the
+    open FmuHost ``host``)."""
+    from fmpy.simulation import (Input, apply_start_values, auto_interval,
                                  settable_in_initialization_mode, settable_in_instantiated)
 
-    md = read_model_description(path)
-    if md.coSimulation is None:
-        raise SimulationError(f"{os.path.basename(path)} has no Co-Simulation interface")
+    md, fmu = host.md, host.fmu
     interval = output_interval or auto_interval(stop_time - start_time)
     # fmpy's communication points: start + k interval, the last one cut at the stop time
     n = int(np.floor((stop_time - start_time) / interval + 1e-9))
@@ -115,56 +114,33 @@ def _simulate_fast(path, start_time, stop_time, start_values, output, input, out
                                                       if v.causality == "output"]
     for nm in names:
         if nm not in variables or variables[nm].type != "Real":
-            raise SimulationError(f"{os.path.basename(path)} has no Real variable '{nm}'")
-    unzipdir = extract(path)
-    fmu = None
-    try:
-        fmu = instantiate_fmu(unzipdir, md, "CoSimulation", logger=logger)
-        fmu.setupExperiment(tolerance=tolerance, startTime=start_time, stopTime=stop_time)
-        start_values = apply_start_values(fmu, md, dict(start_values),
-                                          settable=settable_in_instantiated)
-        fmu.enterInitializationMode()
-        start_values = apply_start_values(fmu, md, start_values,
-                                          settable=settable_in_initialization_mode)
-        if start_values:
-            raise SimulationError("start values could not be set: " + ", ".join(start_values))
-        inp = Input(fmu=fmu, modelDescription=md, signals=input)
-        if input is not None and inp.discrete:
-            raise SimulationError("simulate(fast=True) takes Real inputs only")
-        inp.apply(start_time)
-        fmu.exitInitializationMode()
-        in_vr, rows = [], []
-        for vrs, _values, _order, _der, table, _setter in (inp.continuous if input is not None
-                                                           else ()):
-            in_vr += list(vrs)
-            rows.append(_interpolate(np.asarray(inp.t, float), table, times[:-1]))
-        values = np.ascontiguousarray(np.hstack(rows) if rows else np.zeros((len(times) - 1, 0)))
-        out_vr = [variables[nm].valueReference for nm in names]
-        out = np.zeros((len(times), len(out_vr)))
-        done = ctypes.c_long(0)
-        run = fmu.dll.hm_run_table
-        run.argtypes = [ctypes.c_void_p, ctypes.c_long, ctypes.c_void_p, ctypes.c_size_t,
-                        ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t, ctypes.c_void_p,
-                        ctypes.c_void_p, ctypes.POINTER(ctypes.c_long)]
-        run.restype = ctypes.c_int
-        times_c = np.ascontiguousarray(times, dtype=float)
-        in_vr_c = (ctypes.c_uint * max(len(in_vr), 1))(*in_vr)
-        out_vr_c = (ctypes.c_uint * max(len(out_vr), 1))(*out_vr)
-        status = run(fmu.component, len(times) - 1, times_c.ctypes.data, len(in_vr), in_vr_c,
-                     values.ctypes.data, len(out_vr), out_vr_c, out.ctypes.data,
-                     ctypes.byref(done))
-        if status != 0:
-            t_fail = times[max(done.value - 1, 0)]
-            raise SimulationError(f"the FMU returned status {status} in the communication "
-                                  f"step from t = {t_fail:.9g} s")
-        fmu.terminate()
-    finally:
-        if fmu is not None:
-            try:
-                fmu.freeInstance()
-            except Exception:       # already in an error state: nothing more to free
-                pass
-        shutil.rmtree(unzipdir, ignore_errors=True)
+            raise SimulationError(f"{host.file} has no Real variable '{nm}'")
+    if host.table_stepper() is None:
+        raise SimulationError(f"simulate(fast=True): {host.file} is not a hydromech FMU (no "
+                              "hm_run_table); use the fmpy loop (fast=False)")
+    fmu.setupExperiment(tolerance=tolerance, startTime=start_time, stopTime=stop_time)
+    start_values = apply_start_values(fmu, md, dict(start_values),
+                                      settable=settable_in_instantiated)
+    fmu.enterInitializationMode()
+    start_values = apply_start_values(fmu, md, start_values,
+                                      settable=settable_in_initialization_mode)
+    if start_values:
+        raise SimulationError("start values could not be set: " + ", ".join(start_values))
+    inp = Input(fmu=fmu, modelDescription=md, signals=input)
+    if input is not None and inp.discrete:
+        raise SimulationError("simulate(fast=True) takes Real inputs only")
+    inp.apply(start_time)
+    fmu.exitInitializationMode()
+    in_vr, rows = [], []
+    for vrs, _values, _order, _der, table, _setter in (inp.continuous if input is not None
+                                                       else ()):
+        in_vr += list(vrs)
+        rows.append(_interpolate(np.asarray(inp.t, float), table, times[:-1]))
+    values = np.ascontiguousarray(np.hstack(rows) if rows else np.zeros((len(times) - 1, 0)))
+    out = np.zeros((len(times), len(names)))
+    host.run_table(np.ascontiguousarray(times, dtype=float),
+                   [variables[nm].valueReference for nm in names], out, in_vr, values)
+    host.terminate()
     result = np.zeros(len(times), dtype=[("time", float)] + [(nm, float) for nm in names])
     result["time"] = times
     for j, nm in enumerate(names):

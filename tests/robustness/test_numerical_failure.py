@@ -189,8 +189,25 @@ def test_simulate_never_returns_nan_as_a_result(monkeypatch, tmp_path):
     """Whatever the FMU: a NaN sample, or a run that ended early after the FMU refused a step,
     is a SimulationError (fmpy reports both as success)."""
     import fmpy
+    import hydromech.simulation as sim
     fmu = tmp_path / "any.fmu"
     fmu.write_bytes(b"")
+    hosts = []
+
+    class AnyHost:
+        """Stands in for the FMU host: no FMU to load, messages delivered by the test."""
+        def __init__(self, path, interface, *, on_message=None, **kw):
+            self.on_message, self.interface, self.name = on_message, interface, "i"
+            self.unzipdir, self.md, self.fmu, self.terminated = str(tmp_path), None, None, False
+            hosts.append(self)
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            return False
+
+    monkeypatch.setattr(sim, "FmuHost", AnyHost)
     rows = np.zeros(3, dtype=[("time", float), ("y", float)])
     rows["time"] = [0.0, 0.5, 1.0]
     rows["y"] = [0.0, np.nan, 1.0]
@@ -198,8 +215,8 @@ def test_simulate_never_returns_nan_as_a_result(monkeypatch, tmp_path):
     with pytest.raises(SimulationError, match=r"returned y = nan at t = 0.5 s"):
         hydromech.simulate(fmu, stop_time=1.0)
 
-    def cut_short(*a, logger, **k):
-        logger(None, b"i", 2, b"logStatusDiscard", b"fmi2DoStep stopped at t = 0.5 s: x blew up")
+    def cut_short(*a, **k):
+        hosts[-1].on_message(2, "logStatusDiscard", "fmi2DoStep stopped at t = 0.5 s: x blew up")
         return rows[:2][["time"]]
     monkeypatch.setattr(fmpy, "simulate_fmu", cut_short)
     with pytest.raises(SimulationError, match=r"stopped at t = 0.5 s instead of 1 s: fmi2DoStep "

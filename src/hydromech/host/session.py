@@ -1,0 +1,250 @@
+"""FmuHost: one fmpy instance of an FMI 2.0 FMU, from extraction to removal."""
+from __future__ import annotations
+
+import ctypes
+import itertools
+import os
+import shutil
+import tempfile
+
+from ..core.errors import SimulationError
+from .fmi_log import callbacks, forget, keep_logger_alive, listen, messages_of
+
+__all__ = ["FmuHost", "unique_name"]
+
+_SERIAL = itertools.count()
+_INTERFACES = {"cosimulation": "CoSimulation", "cs": "CoSimulation",
+               "modelexchange": "ModelExchange", "me": "ModelExchange"}
+# what fmpy's own loop reads from the extracted folder (sources/ and documentation stay zipped)
+_EXTRACT = ("binaries/", "resources/")
+
+
+def unique_name(prefix: str = "hydromech") -> str:
+    """An instance name no other instance of this process (or of another process) has:
+    ``<prefix>-<pid>-<serial>``.  Messages are routed to their sink by this name."""
+    return f"{prefix}-{os.getpid()}-{next(_SERIAL)}"
+
+
+class FmuHost:
+    """One instance of the FMU file ``fmu``, as a context manager::
+
+        with FmuHost("rig.fmu", "ModelExchange", name="steady") as host:
+            host.fmu.setupExperiment(startTime=0.0)
+            ...
+            host.event_iteration()
+
+    interface: 'CoSimulation' (FMU2Slave) or 'ModelExchange' (FMU2Model); name: the prefix of
+    the instance name (a serial number and the process id make it unique); model_description:
+    fmpy's ModelDescription if already read; max_event_iterations: the bound of
+    event_iteration(); on_message: also called as fn(status, category, text) for every message
+    the FMU logs; visible, logging_on, fmi_call_logger: passed to fmpy's instantiate / FMU
+    class (fmi_call_logger traces every FMI call).
+
+    On entry (or open()): the FMU is extracted (binaries/, resources/, modelDescription.xml) to
+    a temporary folder, its model description read and the instance created with the
+    permanent fmpy logger (hydromech.host.fmi_log).  ``messages`` collects what the instance
+    logs [(status, category, text)].  On exit (or close(), idempotent): fmi2Terminate unless
+    already terminated or failed (an exception left the block, or ``failed`` was set: an
+    instance in the error state is only freed), fmi2FreeInstance, the message sink dropped and
+    the folder removed.  Raises SimulationError when the file is missing, the interface is
+    absent or instantiation fails (with the FMU's messages)."""
+
+    def __init__(self, fmu, interface: str = "CoSimulation", *, name: str = "hydromech",
+                 model_description=None, max_event_iterations: int = 100, on_message=None,
+                 visible: bool = False, logging_on: bool = False, fmi_call_logger=None):
+        self.path = os.fspath(fmu)
+        self.file = os.path.basename(self.path)
+        try:
+            self.interface = _INTERFACES[str(interface).replace("_", "").replace(" ", "").lower()]
+        except KeyError:
+            raise ValueError(f"FmuHost: interface must be 'CoSimulation' or 'ModelExchange', "
+                             f"not {interface!r}") from None
+        self.md = model_description
+        self.name = unique_name(name)
+        self.max_event_iterations = int(max_event_iterations)
+        self.on_message = on_message
+        self.visible, self.logging_on, self.fmi_call_logger = visible, logging_on, fmi_call_logger
+        self.fmu = None             # fmpy's FMU2Slave / FMU2Model once open
+        self.unzipdir = None
+        self.messages: list = []
+        self.failed = False         # set when the instance may be in the error state
+        self.terminated = False
+        self._instantiated = False
+        self._closed = False
+        self._callbacks = None
+        self._table = False         # hm_run_table, looked up on first use
+
+    # ---- life cycle ------------------------------------------------------------------------
+    def open(self) -> "FmuHost":
+        """Extract, read the model description, instantiate; returns self."""
+        from fmpy import extract, read_model_description
+        from fmpy.fmi2 import FMU2Model, FMU2Slave
+
+        if self.fmu is not None or self._closed:
+            raise RuntimeError(f"FmuHost {self.name}: open() once per host")
+        if not os.path.isfile(self.path):
+            raise SimulationError(f"FMU file {self.path} does not exist")
+        try:
+            if self.md is None:
+                self.md = read_model_description(self.path)
+            cs = self.interface == "CoSimulation"
+            iface = self.md.coSimulation if cs else self.md.modelExchange
+            if iface is None:
+                raise SimulationError(f"{self.file} has no "
+                                      f"{'Co-Simulation' if cs else 'Model Exchange'} interface")
+            self.unzipdir = tempfile.mkdtemp(prefix="hydromech_fmu_")
+            extract(self.path, unzipdir=self.unzipdir,
+                    include=lambda n: n.startswith(_EXTRACT) or n == "modelDescription.xml")
+            cls = FMU2Slave if cs else FMU2Model
+            self.fmu = cls(guid=self.md.guid, unzipDirectory=self.unzipdir,
+                           modelIdentifier=iface.modelIdentifier, instanceName=self.name,
+                           fmiCallLogger=self.fmi_call_logger)
+            self._callbacks = callbacks(self.name)       # must outlive the instance
+            self.messages = messages_of(self.name)
+            del self.messages[:]
+            listen(self.name, self.on_message)
+            try:
+                self.fmu.instantiate(visible=self.visible, callbacks=self._callbacks,
+                                     loggingOn=self.logging_on)
+            except Exception as exc:        # fmpy raises a plain Exception
+                said = self.said(3)
+                raise SimulationError(f"{self.file}: instantiation failed: {exc}"
+                                      + (f"; the FMU says: {said}" if said else "")) from None
+            self._instantiated = True
+        except BaseException:
+            self.failed = True
+            self.close()
+            raise
+        return self
+
+    def __enter__(self) -> "FmuHost":
+        return self.open()
+
+    def __exit__(self, exc_type, exc, tb):
+        if exc_type is not None:
+            self.failed = True
+        self.close()
+        return False
+
+    def terminate(self) -> None:
+        """fmi2Terminate (once)."""
+        self.fmu.terminate()
+        self.terminated = True
+
+    def reset(self) -> None:
+        """fmi2Reset: back to the state after instantiation (messages are kept)."""
+        self.fmu.reset()
+        self.failed = self.terminated = False
+
+    def close(self) -> None:
+        """Terminate (unless failed or terminated), free the instance, drop the message sink
+        and remove the extraction folder; the collected ``messages`` stay readable."""
+        if self._closed:
+            return
+        self._closed = True
+        try:
+            if self._instantiated:
+                self._instantiated = False
+                if not (self.failed or self.terminated):
+                    try:
+                        self.fmu.terminate()
+                        self.terminated = True
+                    except Exception:       # noqa: BLE001 - refused in a failed state
+                        pass
+                try:
+                    self.fmu.freeInstance()
+                except Exception:           # noqa: BLE001 - nothing more to free
+                    pass
+            elif self.fmu is not None:
+                try:
+                    self.fmu.freeLibrary()
+                except Exception:           # noqa: BLE001
+                    pass
+        finally:
+            self.messages = list(self.messages)
+            forget(self.name)
+            if self.unzipdir is not None:
+                shutil.rmtree(self.unzipdir, ignore_errors=True)
+
+    def __del__(self):
+        try:
+            self.close()
+        except Exception:                   # noqa: BLE001
+            pass
+
+    @property
+    def closed(self) -> bool:
+        """True once close() ran."""
+        return self._closed
+
+    # ---- messages ----------------------------------------------------------------------------
+    def clear_messages(self) -> None:
+        """Forget the messages collected so far (e.g. before another run)."""
+        del self.messages[:]
+
+    def said(self, last: int = 2, min_status: int = 1) -> str:
+        """The texts of the last ``last`` messages of status >= min_status (1: warning),
+        joined by '; ' ('' when none)."""
+        return "; ".join(text for status, _, text in self.messages[-last:]
+                         if status >= min_status)
+
+    @staticmethod
+    def relog() -> None:
+        """Point fmpy's log proxy back at the permanent logger (after anything in this process
+        that let fmpy build callbacks of its own)."""
+        keep_logger_alive()
+
+    # ---- calls ---------------------------------------------------------------------------------
+    def event_iteration(self):
+        """fmi2NewDiscreteStates until no new discrete states are needed, at most
+        ``max_event_iterations`` rounds; returns fmpy's last answer (newDiscreteStatesNeeded,
+        terminateSimulation, nominalsChanged, valuesChanged, nextEventTimeDefined,
+        nextEventTime).  Raises SimulationError naming the FMU when it does not settle."""
+        for _ in range(self.max_event_iterations):
+            info = self.fmu.newDiscreteStates()
+            if not info[0]:
+                return info
+        self.failed = True
+        raise SimulationError(f"{self.file}: the event iteration did not settle: the FMU still "
+                              f"asked for new discrete states after {self.max_event_iterations} "
+                              f"rounds of fmi2NewDiscreteStates (instance {self.name})")
+
+    def table_stepper(self):
+        """The FMU's ``hm_run_table`` (a hydromech FMU: every communication step in one call)
+        with its C signature set, or None for another FMU."""
+        if self._table is False:
+            fn = getattr(self.fmu.dll, "hm_run_table", None)
+            if fn is not None:
+                fn.argtypes = [ctypes.c_void_p, ctypes.c_long, ctypes.c_void_p, ctypes.c_size_t,
+                               ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t,
+                               ctypes.c_void_p, ctypes.c_void_p, ctypes.POINTER(ctypes.c_long)]
+                fn.restype = ctypes.c_int
+            self._table = fn
+        return self._table
+
+    def run_table(self, times, out_vr, out, in_vr=(), values=None):
+        """Co-Simulation steps between the communication points ``times`` [s] (contiguous
+        float64, n + 1 of them) in one hm_run_table call: before step k the inputs ``in_vr``
+        are set to values[k] (n x len(in_vr), float64), after it the outputs ``out_vr`` are
+        read into out[k + 1]; out[0] is read at times[0].  out: (n + 1, len(out_vr)) float64,
+        C order.  out_vr / in_vr: value references (a ctypes c_uint array may be passed to save
+        its conversion).  Returns ``out``; raises SimulationError with the time of the failed
+        step."""
+        fn = self.table_stepper()
+        if fn is None:
+            raise SimulationError(f"{self.file} has no hm_run_table (not a hydromech FMU)")
+        if not isinstance(out_vr, ctypes.Array):
+            out_vr = (ctypes.c_uint * max(len(out_vr), 1))(*out_vr)
+        n_in = len(in_vr)
+        if n_in and not isinstance(in_vr, ctypes.Array):
+            in_vr = (ctypes.c_uint * n_in)(*in_vr)
+        done = ctypes.c_long(0)
+        status = fn(self.fmu.component, len(times) - 1, times.ctypes.data, n_in,
+                    in_vr if n_in else None, values.ctypes.data if n_in else None,
+                    out.shape[1] if out.ndim == 2 else 0, out_vr, out.ctypes.data,
+                    ctypes.byref(done))
+        if status != 0:
+            self.failed = status >= 3           # fmi2Error / fmi2Fatal: only free it
+            raise SimulationError(f"the FMU returned status {status} in the communication step "
+                                  f"from t = {times[max(done.value - 1, 0)]:.9g} s")
+        return out
