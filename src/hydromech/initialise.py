@@ -20,10 +20,13 @@ def steady_state(fmu, start_values: dict | None = None, *, time: float = 0.0,
     """States {name: value} with all derivatives zero (|der(x_i)| <= tol * nominal_i per s),
     starting from the FMU's start values updated by ``start_values`` (parameters and inputs
     included).  Raises SimulationError naming the derivative that does not vanish."""
-    from fmpy import extract, read_model_description
-    from fmpy.fmi2 import FMU2Model
+    from fmpy import read_model_description
+
+    from .host import FmuHost
 
     path = os.fspath(fmu)
+    if not os.path.isfile(path):
+        raise SimulationError(f"FMU file {path} does not exist")
     md = read_model_description(path)
     by_vr = {v.valueReference: v for v in md.modelVariables}
     by_name = {v.name: v for v in md.modelVariables}
@@ -31,12 +34,10 @@ def steady_state(fmu, start_values: dict | None = None, *, time: float = 0.0,
     states = [d.variable.derivative for d in md.derivatives]
     x_vrs = [s.valueReference for s in states]
     nominal = np.array([float(s.nominal) if s.nominal is not None else 1.0 for s in states])
-    unzip = extract(path)
-    m = FMU2Model(guid=md.guid, unzipDirectory=unzip,
-                  modelIdentifier=md.modelExchange.modelIdentifier, instanceName="steady")
-    from .fmi_log import callbacks
-    m.instantiate(callbacks=callbacks("steady"))
+    host = FmuHost(path, "ModelExchange", name="steady", model_description=md)
     try:
+        host.open()
+        m = host.fmu
         m.setupExperiment(startTime=time)
         for name, value in (start_values or {}).items():
             if name not in by_name:
@@ -54,8 +55,7 @@ def steady_state(fmu, start_values: dict | None = None, *, time: float = 0.0,
             m.setContinuousStates((c_double * n)(*x), n)
             # the modes follow the state (an iterate may cross a friction corner)
             m.enterEventMode()
-            while m.newDiscreteStates()[0]:
-                pass
+            host.event_iteration()
             m.enterContinuousTimeMode()
             return np.array(m.getReal(der_vrs))
 
@@ -85,10 +85,9 @@ def steady_state(fmu, start_values: dict | None = None, *, time: float = 0.0,
     except SimulationError:
         raise
     except Exception as exc:
-        raise SimulationError(f"steady state of {os.path.basename(path)}: {exc}") from None
+        host.failed = True
+        said = host.said(2)
+        raise SimulationError(f"steady state of {os.path.basename(path)}: {exc}"
+                              + (f"; the FMU says: {said}" if said else "")) from None
     finally:
-        try:
-            m.terminate()
-        except Exception:
-            pass
-        m.freeInstance()
+        host.close()

@@ -214,33 +214,32 @@ def linearise(fmu, inputs=None, outputs=None, *, start_values=None, t: float = 0
 
 
 class _Session:
-    """One Model Exchange instance of the FMU, initialised at the operating point.  The FMU's
-    log messages are collected (not printed) so that a failure can quote them."""
+    """One Model Exchange instance of the FMU (an FmuHost), initialised at the operating point.
+    The FMU's log messages are collected (not printed) so that a failure can quote them."""
 
-    def __init__(self, md, unzipdir, start_values, t, states, state_vrs):
-        from fmpy.fmi2 import FMU2Model
+    def __init__(self, md, path, start_values, t, states, state_vrs):
+        from ..host import FmuHost
 
         self.md = md
         self.nx = len(state_vrs)
-        self.fmu = FMU2Model(guid=md.guid, unzipDirectory=unzipdir,
-                             modelIdentifier=md.modelExchange.modelIdentifier,
-                             instanceName="hydromech_linearise")
-        self._callbacks = self._make_callbacks()       # must outlive the instance
-        self.fmu.instantiate(callbacks=self._callbacks)
+        self.host = FmuHost(path, "ModelExchange", name="linearise", model_description=md)
+        self.host.open()
+        self.fmu = self.host.fmu
+        self._messages = self.host.messages
         self.alive, self.failed = True, False
         try:
             self.fmu.setupExperiment(startTime=t)
             _set_values(self.fmu, md, start_values)
             self.fmu.enterInitializationMode()
             self.fmu.exitInitializationMode()
-            self._event_iteration()
+            self.host.event_iteration()
             self.fmu.enterContinuousTimeMode()
             self.fmu.setTime(t)
             if states is not None:
                 self.set_states(_state_vector(states, md, state_vrs, self.get_states()))
                 if md.numberOfEventIndicators:
                     self.fmu.enterEventMode()
-                    self._event_iteration()
+                    self.host.event_iteration()
                     self.fmu.enterContinuousTimeMode()
         except Exception as exc:
             err = self.error(exc, f"initialisation at t = {t} s") if _is_fmi_error(exc) else None
@@ -255,19 +254,6 @@ class _Session:
         log = "; ".join(text for status, _, text in self._messages[-5:] if status > 0)
         return SimulationError(f"linearise: {self.md.modelName}: {doing} failed: {exc}"
                                + (f"; the FMU says: {log}" if log else ""))
-
-    def _make_callbacks(self):
-        from ..fmi_log import callbacks, messages_of
-        self._messages = messages_of("hydromech_linearise")
-        self._messages.clear()
-        return callbacks("hydromech_linearise")
-
-    def _event_iteration(self):
-        for _ in range(100):
-            new_discrete_states_needed = self.fmu.newDiscreteStates()[0]
-            if not new_discrete_states_needed:
-                return
-        raise RuntimeError("linearise: the FMU's event iteration did not settle in 100 rounds")
 
     def get_states(self):
         x = np.zeros(self.nx)
@@ -290,17 +276,11 @@ class _Session:
         return x
 
     def close(self):
+        """Terminate (unless failed), free the instance, remove its extraction folder."""
         if self.alive:
             self.alive = False
-            if not self.failed:
-                try:
-                    self.fmu.terminate()
-                except Exception:
-                    pass
-            try:
-                self.fmu.freeInstance()
-            except Exception:
-                pass
+            self.host.failed = self.host.failed or self.failed
+            self.host.close()
 
 
 def _is_fmi_error(exc):
@@ -314,7 +294,7 @@ def _ptr(a):
 
 
 def _linearise_file(path, inputs, outputs, start_values, t, states, method, fd_step):
-    from fmpy import extract, read_model_description
+    from fmpy import read_model_description
 
     if not os.path.isfile(path):
         raise FileNotFoundError(f"linearise: FMU file {path} does not exist")
@@ -371,49 +351,45 @@ def _linearise_file(path, inputs, outputs, start_values, t, states, method, fd_s
             kinds[v.name] = "local"
 
     local_method = method
-    unzipdir = extract(path)
+    ses = _Session(md, path, start_values, t, states, x_vrs)
     try:
-        ses = _Session(md, unzipdir, start_values, t, states, x_vrs)
-        try:
-            x0 = ses.get_states()
-            u0 = np.array(ses.fmu.getReal(u_vrs)) if u_vrs else np.zeros(0)
-            y0 = np.array(ses.fmu.getReal([v.valueReference for v in out_vars])) \
-                if out_vars else np.zeros(0)
-            nominal_x = ses.nominals()
-            nominal_u = np.array([_nominal(v) for v in in_vars])
-            jac_rows = [v for v in out_vars if kinds[v.name] == "declared"]
-            local_rows = [v for v in out_vars if kinds[v.name] == "local"]
-            if method == "jacobian":
-                AB_C = _jacobian(ses, dx_vrs + [v.valueReference for v in jac_rows],
-                                 x_vrs + u_vrs)
-            else:
-                AB_C = _finite_differences(ses, dx_vrs + [v.valueReference for v in jac_rows],
-                                           x0, nominal_x, u_vrs, u0, nominal_u, fd_step)
-        except Exception as exc:
-            if _is_fmi_error(exc):
-                raise ses.error(exc, f"the {method} linearisation") from exc
-            raise
-        finally:
-            ses.close()
-        local = np.zeros((len(local_rows), len(x_vrs) + len(u_vrs)))
-        if local_rows:
-            if method == "jacobian":
-                local, local_method = _local_rows(md, unzipdir, start_values, t, states, x_vrs,
-                                                  local_rows, u_vrs, x0, nominal_x, u0,
-                                                  nominal_u, fd_step)
-            else:
-                ses = _Session(md, unzipdir, start_values, t, states, x_vrs)
-                try:
-                    local = _finite_differences(ses, [v.valueReference for v in local_rows],
-                                                x0, nominal_x, u_vrs, u0, nominal_u, fd_step)
-                except Exception as exc:
-                    if _is_fmi_error(exc):
-                        raise ses.error(exc, "finite differences of local variables") from exc
-                    raise
-                finally:
-                    ses.close()
+        x0 = ses.get_states()
+        u0 = np.array(ses.fmu.getReal(u_vrs)) if u_vrs else np.zeros(0)
+        y0 = np.array(ses.fmu.getReal([v.valueReference for v in out_vars])) \
+            if out_vars else np.zeros(0)
+        nominal_x = ses.nominals()
+        nominal_u = np.array([_nominal(v) for v in in_vars])
+        jac_rows = [v for v in out_vars if kinds[v.name] == "declared"]
+        local_rows = [v for v in out_vars if kinds[v.name] == "local"]
+        if method == "jacobian":
+            AB_C = _jacobian(ses, dx_vrs + [v.valueReference for v in jac_rows],
+                             x_vrs + u_vrs)
+        else:
+            AB_C = _finite_differences(ses, dx_vrs + [v.valueReference for v in jac_rows],
+                                       x0, nominal_x, u_vrs, u0, nominal_u, fd_step)
+    except Exception as exc:
+        if _is_fmi_error(exc):
+            raise ses.error(exc, f"the {method} linearisation") from exc
+        raise
     finally:
-        shutil.rmtree(unzipdir, ignore_errors=True)
+        ses.close()
+    local = np.zeros((len(local_rows), len(x_vrs) + len(u_vrs)))
+    if local_rows:
+        if method == "jacobian":
+            local, local_method = _local_rows(md, path, start_values, t, states, x_vrs,
+                                              local_rows, u_vrs, x0, nominal_x, u0,
+                                              nominal_u, fd_step)
+        else:
+            ses = _Session(md, path, start_values, t, states, x_vrs)
+            try:
+                local = _finite_differences(ses, [v.valueReference for v in local_rows],
+                                            x0, nominal_x, u_vrs, u0, nominal_u, fd_step)
+            except Exception as exc:
+                if _is_fmi_error(exc):
+                    raise ses.error(exc, "finite differences of local variables") from exc
+                raise
+            finally:
+                ses.close()
 
     nx, nu = len(x_vrs), len(u_vrs)
     A, B = AB_C[:nx, :nx], AB_C[:nx, nx:]
@@ -482,13 +458,13 @@ def _finite_differences(ses, unknowns, x0, nominal_x, u_vrs, u0, nominal_u, rel)
     return J
 
 
-def _local_rows(md, unzipdir, start_values, t, states, x_vrs, rows, u_vrs, x0, nominal_x, u0,
+def _local_rows(md, path, start_values, t, states, x_vrs, rows, u_vrs, x0, nominal_x, u0,
                 nominal_u, fd_step):
     """Rows of local variables: directional derivatives if this FMU accepts them (tried on a
     throw-away instance: a refusal may leave an instance in the error state), else central
     differences."""
     unknowns = [v.valueReference for v in rows]
-    ses = _Session(md, unzipdir, start_values, t, states, x_vrs)
+    ses = _Session(md, path, start_values, t, states, x_vrs)
     try:
         J = _jacobian(ses, unknowns, x_vrs + u_vrs)
         if np.all(np.isfinite(J)):
@@ -497,7 +473,7 @@ def _local_rows(md, unzipdir, start_values, t, states, x_vrs, rows, u_vrs, x0, n
         ses.failed = True                   # refused: the instance may be in the error state
     finally:
         ses.close()
-    ses = _Session(md, unzipdir, start_values, t, states, x_vrs)
+    ses = _Session(md, path, start_values, t, states, x_vrs)
     try:
         return _finite_differences(ses, unknowns, x0, nominal_x, u_vrs, u0, nominal_u,
                                    fd_step), "fd"
