@@ -90,4 +90,5 @@ def steady_state(fmu, start_values: dict | None = None, *, time: float = 0.0,
         raise SimulationError(f"steady state of {os.path.basename(path)}: {exc}"
                               + (f"; the FMU says: {said}" if said else "")) from None
     finally:
+        host.terminate(quiet=True)
         host.close()

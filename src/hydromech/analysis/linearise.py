@@ -280,6 +280,7 @@ class _Session:
         if self.alive:
             self.alive = False
             self.host.failed = self.host.failed or self.failed
+            self.host.terminate(quiet=True)
             self.host.close()
 
 

@@ -43,10 +43,11 @@ class FmuHost:
     On entry (or open()): the FMU is extracted (binaries/, resources/, modelDescription.xml) to
     a temporary folder, its model description read and the instance created with the
     permanent fmpy logger (hydromech.host.fmi_log).  ``messages`` collects what the instance
-    logs [(status, category, text)].  On exit (or close(), idempotent): fmi2Terminate unless
-    already terminated or failed (an exception left the block, or ``failed`` was set: an
-    instance in the error state is only freed), fmi2FreeInstance, the message sink dropped and
-    the folder removed.  Raises SimulationError when the file is missing, the interface is
+    logs [(status, category, text)].  terminate() ends a run (fmi2Terminate, once); ``failed``
+    marks an instance that may be in the error state (set when an exception leaves the block,
+    when event_iteration or run_table fails, or by the caller), which terminate(quiet=True)
+    then leaves alone.  On exit (or close(), idempotent): fmi2FreeInstance, the message sink
+    dropped and the folder removed, also after an exception.  Raises SimulationError when the file is missing, the interface is
     absent or instantiation fails (with the FMU's messages)."""
 
     def __init__(self, fmu, interface: str = "CoSimulation", *, name: str = "hydromech",
@@ -126,10 +127,17 @@ class FmuHost:
         self.close()
         return False
 
-    def terminate(self) -> None:
-        """fmi2Terminate (once)."""
-        self.fmu.terminate()
-        self.terminated = True
+    def terminate(self, quiet: bool = False) -> None:
+        """fmi2Terminate (once; not after a failure, when only freeing is allowed).
+        quiet: ignore a refusal (e.g. at clean-up of an instance never initialised)."""
+        if self.terminated or (quiet and self.failed):
+            return
+        try:
+            self.fmu.terminate()
+            self.terminated = True
+        except Exception:                   # noqa: BLE001
+            if not quiet:
+                raise
 
     def reset(self) -> None:
         """fmi2Reset: back to the state after instantiation (messages are kept)."""
@@ -137,20 +145,15 @@ class FmuHost:
         self.failed = self.terminated = False
 
     def close(self) -> None:
-        """Terminate (unless failed or terminated), free the instance, drop the message sink
-        and remove the extraction folder; the collected ``messages`` stay readable."""
+        """Free the instance (fmi2FreeInstance, allowed in every state; call terminate()
+        first for an orderly end of a run), drop the message sink and remove the extraction
+        folder; the collected ``messages`` stay readable."""
         if self._closed:
             return
         self._closed = True
         try:
             if self._instantiated:
                 self._instantiated = False
-                if not (self.failed or self.terminated):
-                    try:
-                        self.fmu.terminate()
-                        self.terminated = True
-                    except Exception:       # noqa: BLE001 - refused in a failed state
-                        pass
                 try:
                     self.fmu.freeInstance()
                 except Exception:           # noqa: BLE001 - nothing more to free
