@@ -1,5 +1,7 @@
 """A failed run is recorded with its error and never stops the study: a metric that raises, a
 simulation the FMU refuses, a worker process that dies, a run past its timeout."""
+import sys
+
 import numpy as np
 import pytest
 
@@ -55,9 +57,20 @@ def test_a_lambda_metric_reaches_the_worker_processes(msd_fmu):
     assert list(table["x0"]) == [0.01, 0.01]
 
 
-def test_the_progress_bar_shows_only_on_a_terminal(msd_fmu, capsys):
+def test_the_progress_bar_shows_only_on_a_terminal(msd_fmu, capsys, monkeypatch):
     study.run(msd_fmu, [{"m.m": 1.0}], {"x_peak": x_peak}, **SIM, backend="serial")
     assert capsys.readouterr().err == ""                # pytest's stderr is not a TTY
-    study.run(msd_fmu, [{"m.m": 1.0}], {"x_peak": x_peak}, **SIM, backend="serial",
-              progress=True)
-    assert "1/1" in capsys.readouterr().err
+    try:
+        import tqdm  # noqa: F401
+    except ImportError:
+        pass
+    else:
+        study.run(msd_fmu, [{"m.m": 1.0}], {"x_peak": x_peak}, **SIM, backend="serial",
+                  progress=True)
+        assert "1/1" in capsys.readouterr().err
+    # without tqdm: no bar, no error
+    monkeypatch.setitem(sys.modules, "tqdm", None)
+    monkeypatch.setitem(sys.modules, "tqdm.auto", None)
+    table = study.run(msd_fmu, [{"m.m": 1.0}], {"x_peak": x_peak}, **SIM, backend="serial",
+                      progress=True)
+    assert list(table["status"]) == ["ok"] and capsys.readouterr().err == ""

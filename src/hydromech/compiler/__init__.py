@@ -21,20 +21,39 @@ __all__ = ["compile_system", "CompiledModel", "FlatModel", "Block", "flatten",
            "check_balance", "connection_equations"]
 
 
-def compile_system(system) -> CompiledModel:
-    """Run every pass on ``system`` and return the CompiledModel (timings in ``.timings``)."""
+#: the passes of compile_system, as a progress bar names them
+PASSES = (("flatten", "flatten", flatten), ("aliases", "aliases", eliminate_aliases),
+          ("events", "events", extract_events),
+          ("index_reduction", "index reduction (sympy)", reduce_index))
+
+
+def compile_system(system, progress=False) -> CompiledModel:
+    """Run every pass on ``system`` and return the CompiledModel (timings [s] in ``.timings``).
+
+    progress: a progress bar over the passes (True, False, None: on a terminal or in a
+    notebook; needs tqdm), or a hydromech.core.progress.Progress to advance by one per pass
+    (export_fmu's bar over all its stages)."""
+    from ..core.progress import Progress, as_progress
+
+    bar = as_progress(progress, len(PASSES) + 1, desc=f"compile {system.name}", unit="pass")
+    own = not isinstance(progress, Progress)
     timings = {}
-    t0 = _time.perf_counter()
-    flat = flatten(system)
-    t1 = _time.perf_counter(); timings["flatten"] = t1 - t0
-    flat = eliminate_aliases(flat)
-    t2 = _time.perf_counter(); timings["aliases"] = t2 - t1
-    flat = extract_events(flat)
-    t3 = _time.perf_counter(); timings["events"] = t3 - t2
-    flat = reduce_index(flat)
-    t4 = _time.perf_counter(); timings["index_reduction"] = t4 - t3
-    blocks = sort_blocks(flat)
-    t5 = _time.perf_counter(); timings["blt"] = t5 - t4
+    try:
+        flat = system
+        for key, label, run in PASSES:
+            bar.stage(label)
+            t1 = _time.perf_counter()
+            flat = run(flat)
+            timings[key] = _time.perf_counter() - t1
+            bar.update()
+        bar.stage("BLT sort")
+        t1 = _time.perf_counter()
+        blocks = sort_blocks(flat)
+        timings["blt"] = _time.perf_counter() - t1
+        bar.update()
+    finally:
+        if own:
+            bar.close()
 
     var_info = dict(getattr(flat, "alias_info", {}))
     var_info.update(flat.vars)

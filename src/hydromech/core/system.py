@@ -193,7 +193,8 @@ class System:
 
     # ---- pipeline -----------------------------------------------------------------------
     def compile(self, **options):
-        """Run the compiler: returns the flat index-1 model (hydromech.compiler.CompiledModel)."""
+        """Run the compiler: returns the flat index-1 model (hydromech.compiler.CompiledModel).
+        progress=True shows a bar over the passes (needs tqdm; default off)."""
         from ..compiler import compile_system
         return compile_system(self, **options)
 
@@ -201,7 +202,9 @@ class System:
         """Compile to C and write an FMI 2.0 FMU (Co-Simulation and Model Exchange in one file).
 
         path: target .fmu file (default ``<name>.fmu`` in the working directory); an existing
-        file is only replaced when ``overwrite`` is True.  Returns the path written."""
+        file is only replaced when ``overwrite`` is True.  progress=True shows a bar over the
+        stages (compiler passes, C code generation, C compiler; needs tqdm; default off).
+        Returns the path written."""
         from ..fmu_export.export import export_fmu
         return export_fmu(self, path, overwrite=overwrite, **options)
 

@@ -23,7 +23,6 @@ values (nothing shared is changed in place):
 from __future__ import annotations
 
 import os
-import sys
 import tempfile
 import time as _time
 from dataclasses import dataclass, field, replace
@@ -32,6 +31,7 @@ import numpy as np
 
 from ..components import signal as sg
 from ..core.errors import ModelError
+from ..core.progress import Progress
 from ..core.system import System
 from . import fitting
 from .candidates import EFFECTS, Candidate, Context, candidates_for
@@ -210,23 +210,6 @@ def _fmt(v):
 
 def _clean(d):
     return {k: _num(v) for k, v in d.items()}
-
-
-class _Progress:
-    """A one-line progress bar on a terminal; silent when stderr is not a TTY."""
-
-    def __init__(self, enabled=None):
-        self.on = sys.stderr.isatty() if enabled is None else enabled
-
-    def __call__(self, done, total, what=""):
-        if not self.on:
-            return
-        n = 30
-        k = int(n * done / max(total, 1))
-        sys.stderr.write(f"\r[{'#' * k}{'.' * (n - k)}] {done}/{total} {what[:40]:<40}")
-        if done >= total:
-            sys.stderr.write("\n")
-        sys.stderr.flush()
 
 
 # ---- step 1: the problem ----------------------------------------------------------------------
@@ -740,7 +723,8 @@ def diagnose(system: System, recording, inputs=(), outputs=(), candidates=None, 
     candidates: effect names to consider (default: all that apply, see EFFECTS); band:
     (f0, f1) Hz the analysis must resolve (checked against the record's length and rate);
     max_effects: most effects added; workdir: where the FMUs go (default: a temp dir);
-    processes: worker processes (default: all cores); progress: True/False/None (terminal);
+    processes: worker processes (default: all cores); progress: True/False/None (a terminal
+    or a notebook; a tqdm bar, none without tqdm);
     rtol: the FMU solver's relative tolerance (default: the FMU's own)."""
     t_start = _time.perf_counter()
     rec = recording if isinstance(recording, Recording) else load_recording(recording)
@@ -760,7 +744,7 @@ def diagnose(system: System, recording, inputs=(), outputs=(), candidates=None, 
         if rec.fs < 2.5 * f1:
             raise RecordingError(f"{rec.source}: sampled at {rec.fs:g} Hz, too slow for "
                                  f"{f1:g} Hz (needs {2.5 * f1:g} Hz)")
-    progress = _Progress(progress)
+    progress = Progress(enabled=progress, desc="diagnosis", unit="run")
     workdir = os.fspath(workdir or tempfile.mkdtemp(prefix="hydromech_diagnose_"))
     os.makedirs(workdir, exist_ok=True)
     log: list[str] = []

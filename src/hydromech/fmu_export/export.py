@@ -6,23 +6,38 @@ import time as _time
 from pathlib import Path
 
 
-def export_fmu(system, path=None, *, overwrite: bool = False, compiled=None, cflags=None):
+def export_fmu(system, path=None, *, overwrite: bool = False, compiled=None, cflags=None,
+               progress=False):
     """Compile ``system`` and write an FMI 2.0 FMU (CS + ME) at ``path`` [default
     ``<system name>.fmu``] and return its Path.  The seconds spent in each stage (symbolic,
-    codegen, compile) are left in ``system.last_export_timings``."""
+    codegen, compile) are left in ``system.last_export_timings``.
+
+    progress: a progress bar over the stages (the compiler's passes, C code generation, the
+    C compiler): True, False (default), or None (on a terminal or in a notebook); needs
+    tqdm, without it there is none."""
     from ..codegen.c_model import generate
+    from ..compiler import PASSES
+    from ..core.progress import Progress
     from .build import build_fmu
 
     path = Path(path if path is not None else f"{system.name}.fmu")
     if path.exists() and not overwrite:
         # fail before any work: nothing the user has on disk is replaced unasked
         raise FileExistsError(f"{path} exists; pass overwrite=True to replace it")
-    t0 = _time.perf_counter()
-    model = compiled if compiled is not None else system.compile()
-    t1 = _time.perf_counter()
-    info = generate(model)
-    t2 = _time.perf_counter()
-    out = build_fmu(info, path, overwrite=overwrite, cflags=cflags)
-    t3 = _time.perf_counter()
+    n_passes = 0 if compiled is not None else len(PASSES) + 1
+    with Progress(n_passes + 2, enabled=progress, desc=f"export {system.name}",
+                  unit="stage") as bar:
+        t0 = _time.perf_counter()
+        model = compiled if compiled is not None else system.compile(progress=bar)
+        t1 = _time.perf_counter()
+        bar.stage("C code generation")
+        info = generate(model)
+        bar.update()
+        t2 = _time.perf_counter()
+        bar.stage("C compiler")
+        out = build_fmu(info, path, overwrite=overwrite, cflags=cflags)
+        bar.update()
+        t3 = _time.perf_counter()
+        bar.stage("done")
     system.last_export_timings = {"symbolic": t1 - t0, "codegen": t2 - t1, "compile": t3 - t2}
     return Path(os.fspath(out))

@@ -255,7 +255,7 @@ def run(fmu, points, metrics=None, *, experiment=None, stop_time=None, start_tim
     from fmpy import read_model_description
 
     from .backends import make_backend
-    from .progress import Progress
+    from ..core.progress import Progress
 
     path = os.fspath(fmu)
     if not os.path.isfile(path):
@@ -294,7 +294,8 @@ def run(fmu, points, metrics=None, *, experiment=None, stop_time=None, start_tim
 
     results = dict(done)
     be = make_backend(backend, workers) if todo else None
-    bar = Progress(len(set(keys)), initial=len(done), enabled=progress)
+    bar = Progress(len(set(keys)), initial=len(done), enabled=progress, desc="study",
+                   unit="run")
     try:
         if todo:
             for res in be.run(path, md.guid, spec, todo):
