@@ -38,7 +38,11 @@ def simulate(fmu, stop_time: float = 1.0, *, start_time: float = 0.0, start_valu
     fast: Co-Simulation of a hydromech FMU only: the whole run is one call into the FMU
     (``hm_run_table``, which makes the same fmi2SetReal/fmi2DoStep/fmi2GetReal calls as fmpy's
     loop, on the same communication points, with the inputs interpolated the same way), so
-    fmpy's Python work per communication step is saved; the result is the same array."""
+    fmpy's Python work per communication step is saved; the result is the same array.
+
+    Both paths run on one hydromech.host.FmuHost (extraction folder removed afterwards, also
+    after a failure); fmpy's keywords visible, debug_logging and fmi_call_logger go to its
+    instantiation, the others (timeout, step_finished, validate, ...) to fmpy's loop."""
     import fmpy
 
     path = os.fspath(fmu)
@@ -163,10 +167,6 @@ def _interpolate(t, table, times):
     v = w0 * table[:, j] + w1 * table[:, j + 1]
     v = np.where(inside, v, np.where(i == 0, table[:, :1], table[:, -1:]))
     return v.T
-
-
-def _text(s) -> str:
-    return s.decode("utf-8", "replace") if isinstance(s, bytes) else str(s or "")
 
 
 def _failure(head: str, exc, messages) -> SimulationError:
