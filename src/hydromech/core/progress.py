@@ -80,9 +80,15 @@ class Progress:
 
     def _open(self, total, desc, initial=0):
         self._close_bar()
-        self._bar = self._tqdm(total=total, initial=initial, desc=desc, unit=self.unit,
-                               file=self.stream if self.stream is not None else sys.stderr,
-                               dynamic_ncols=True, leave=True)
+        kw = dict(total=total, initial=initial, desc=desc, unit=self.unit,
+                  file=self.stream if self.stream is not None else sys.stderr,
+                  dynamic_ncols=True, leave=True)
+        try:
+            self._bar = self._tqdm(**kw)
+        except ImportError:         # a notebook without ipywidgets: tqdm's text bar
+            from tqdm.std import tqdm
+            self._tqdm = tqdm
+            self._bar = tqdm(**kw)
 
     def update(self, n: int = 1, *, failed: bool = False) -> None:
         """``n`` more items done (``failed``: they failed)."""
