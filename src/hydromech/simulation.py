@@ -8,6 +8,7 @@ import numpy as np
 
 from .core.errors import SimulationError
 from .host import FmuHost
+from .host.fmi_log import listen
 
 log = logging.getLogger(__name__)
 # FMI status -> logging level; discards and errors also end up in the SimulationError
@@ -17,7 +18,7 @@ _LEVELS = {0: logging.DEBUG, 1: logging.WARNING, 2: logging.INFO, 3: logging.INF
 def simulate(fmu, stop_time: float = 1.0, *, start_time: float = 0.0, start_values=None,
              output=None, input=None, fmi_type: str = "CoSimulation", step_size=None,
              output_interval=None, tolerance=None, solver: str = "CVode", fast: bool = False,
-             **kwargs):
+             host=None, **kwargs):
     """Simulate an FMU file with fmpy and return fmpy's structured array (field ``time`` [s]
     and one field per requested output).
 
@@ -42,7 +43,10 @@ def simulate(fmu, stop_time: float = 1.0, *, start_time: float = 0.0, start_valu
 
     Both paths run on one hydromech.host.FmuHost (extraction folder removed afterwards, also
     after a failure); fmpy's keywords visible, debug_logging and fmi_call_logger go to its
-    instantiation, the others (timeout, step_finished, validate, ...) to fmpy's loop."""
+    instantiation, the others (timeout, step_finished, validate, ...) to fmpy's loop.
+    host: an open FmuHost of this FMU (interface ``fmi_type``) to run on instead of a new
+    one: reset before the run and left open, so repeated runs (a study's points) save the
+    extraction and instantiation; after a failure its ``failed`` is set (open a new one)."""
     import fmpy
 
     path = os.fspath(fmu)
@@ -66,32 +70,52 @@ def simulate(fmu, stop_time: float = 1.0, *, start_time: float = 0.0, start_valu
         raise ValueError("simulate(fast=True) runs Co-Simulation only, without fmpy's "
                          f"options {sorted(set(kwargs) - {'timeout'})}")
     kwargs.pop("fmu_instance", None)        # the host's instance is the one simulated
-    host = None
+
+    def run(host):
+        if fast:
+            return _simulate_fast(host, start_time, stop_time, start_values or {}, output,
+                                  input, output_interval, tolerance)
+        # fmpy's loop on the host's instance and extraction folder (fmpy neither extracts
+        # nor instantiates again, and its log proxy stays on hydromech's)
+        res = fmpy.simulate_fmu(host.unzipdir, start_time=start_time, stop_time=stop_time,
+                                start_values=start_values or {}, output=output, input=input,
+                                fmi_type=host.interface, output_interval=output_interval,
+                                step_size=step_size, relative_tolerance=tolerance,
+                                solver=solver, model_description=host.md,
+                                fmu_instance=host.fmu, **kwargs)
+        host.terminated = kwargs.get("terminate", True)
+        return res
+
+    own = host is None
     try:
-        host = FmuHost(path, fmi_type, name="simulate", on_message=on_message,
-                       model_description=kwargs.pop("model_description", None),
-                       visible=kwargs.pop("visible", False),
-                       logging_on=kwargs.pop("debug_logging", False),
-                       fmi_call_logger=kwargs.pop("fmi_call_logger", None))
-        with host:
-            if fast:
-                result = _simulate_fast(host, start_time, stop_time, start_values or {},
-                                        output, input, output_interval, tolerance)
-            else:
-                # fmpy's loop on the host's instance and extraction folder (fmpy neither
-                # extracts nor instantiates again, and its log proxy stays on hydromech's)
-                result = fmpy.simulate_fmu(host.unzipdir, start_time=start_time,
-                                           stop_time=stop_time,
-                                           start_values=start_values or {}, output=output,
-                                           input=input, fmi_type=host.interface,
-                                           output_interval=output_interval,
-                                           step_size=step_size, relative_tolerance=tolerance,
-                                           solver=solver, model_description=host.md,
-                                           fmu_instance=host.fmu, **kwargs)
-                host.terminated = kwargs.get("terminate", True)
+        if own:
+            host = FmuHost(path, fmi_type, name="simulate", on_message=on_message,
+                           model_description=kwargs.pop("model_description", None),
+                           visible=kwargs.pop("visible", False),
+                           logging_on=kwargs.pop("debug_logging", False),
+                           fmi_call_logger=kwargs.pop("fmi_call_logger", None))
+            with host:
+                result = run(host)
+        else:
+            if host.interface != fmi_type:
+                raise ValueError(f"simulate: the host runs {host.interface}, not {fmi_type}")
+            for k in ("model_description", "visible", "debug_logging", "fmi_call_logger"):
+                kwargs.pop(k, None)         # the host was instantiated with its own
+            try:
+                result = run(host.fresh_run(on_message))
+            except BaseException:
+                host.failed = True          # the next user opens a new one
+                raise
+            finally:
+                listen(host.name, None)     # this call's messages end with it
     except Exception as exc:     # fmpy raises plain Exceptions for FMI errors
         raise _failure(f"simulation of {name} failed", exc, messages) from exc
-    _check_result(result, name, stop_time, messages)
+    try:
+        _check_result(result, name, stop_time, messages)
+    except SimulationError:
+        if not own:
+            host.failed = True
+        raise
     return result
 
 

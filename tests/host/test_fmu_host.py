@@ -176,3 +176,32 @@ def test_no_host_of_hydromech_leaves_an_extraction_folder(msd_fmu, own_tmp):
         r2.close()
     assert not any(os.path.exists(f) for f in folders)
     assert os.listdir(own_tmp) == []
+
+
+def x_at_point_3(run):
+    """The position [m] at t = 0.3 s."""
+    return float(np.interp(0.3, run["time"], run["x"]))
+
+
+def test_a_study_runs_its_points_on_one_instance_reset_between_them(msd_fmu, own_tmp,
+                                                                     monkeypatch):
+    from hydromech import study
+    from hydromech.host import session
+    opened = []
+    real_open = session.FmuHost.open
+
+    def counted_open(self):
+        opened.append(self.name)
+        return real_open(self)
+    monkeypatch.setattr(session.FmuHost, "open", counted_open)
+    # the second point sets no mass: after the reset it is the FMU's 2 kg again, not 8 kg;
+    # the third fails (a negative mass), the fourth runs on a new instance
+    points = [{"m.m": 8.0}, {"d.d": D}, {"m.m": -1.0}, {"m.m": 2.0}]
+    table = study.run(msd_fmu, points, {"x": x_at_point_3}, stop_time=0.5, output=["x"],
+                      output_interval=0.01, tolerance=1e-8, backend="serial")
+    assert list(table["status"]) == ["ok", "ok", "failed", "ok"]
+    expected = [free_response(0.3, 8.0), free_response(0.3, 2.0), np.nan,
+                free_response(0.3, 2.0)]
+    np.testing.assert_allclose(list(table["x"]), expected, atol=2e-6)
+    assert len(opened) == 2 and len(set(opened)) == 2
+    assert os.listdir(own_tmp) == []                    # the study closed its hosts

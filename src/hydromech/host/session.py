@@ -74,6 +74,7 @@ class FmuHost:
         self._closed = False
         self._callbacks = None
         self._table = False         # hm_run_table, looked up on first use
+        self._runs = 0              # runs started by fresh_run()
 
     # ---- life cycle ------------------------------------------------------------------------
     def open(self) -> "FmuHost":
@@ -179,6 +180,21 @@ class FmuHost:
     def closed(self) -> bool:
         """True once close() ran."""
         return self._closed
+
+    def fresh_run(self, on_message=None) -> "FmuHost":
+        """Make the open instance ready for one more run: fmi2Reset when it ran before, the
+        messages cleared, ``on_message`` the listener of this run (replacing the last one).
+        Returns self."""
+        if self.fmu is None or self._closed:
+            raise RuntimeError(f"FmuHost {self.name} is not open")
+        if self._runs:
+            self.reset()
+        self._runs += 1
+        self.clear_messages()
+        self.on_message = on_message
+        listen(self.name, on_message)
+        keep_logger_alive()
+        return self
 
     # ---- messages ----------------------------------------------------------------------------
     def clear_messages(self) -> None:

@@ -64,13 +64,18 @@ class Serial:
     """Runs the points one after the other in this process (for debugging: breakpoints and
     tracebacks work; a crash in the FMU ends the study)."""
 
+    def __init__(self):
+        self._fmu = None
+
     def run(self, path, guid, spec, todo):
-        fmu = prepared_fmu(path, guid)
+        fmu = self._fmu = prepared_fmu(path, guid)
         for key, point in todo:
             yield execute(fmu, spec, key, point)
 
     def close(self):
-        pass
+        """Close the FMU's hosts in this process (their folders are removed)."""
+        if self._fmu is not None:
+            self._fmu.close()
 
 
 # ---- local worker processes --------------------------------------------------------------------

@@ -73,13 +73,39 @@ class Run:
 
 class _Prepared:
     """An FMU file as a worker holds it: the path of the .fmu and its model description, read
-    once per process."""
+    once per process, and one open FmuHost per interface that the points run on in turn
+    (reset between them; a new one after a failed run; closed when the process ends)."""
 
     def __init__(self, path):
+        from multiprocessing import util
+
         from fmpy import read_model_description
         self.path = path
         self.md = read_model_description(path, validate=False)
         self.guid = self.md.guid
+        self._hosts: dict = {}
+        # run at the exit of this process, a worker's too (multiprocessing calls its
+        # finalizers there; atexit handlers are not run in a pool's workers)
+        util.Finalize(self, self.close, exitpriority=10)
+
+    def host(self, interface: str):
+        """The open FmuHost of this FMU for ``interface`` ('CoSimulation' or
+        'ModelExchange')."""
+        from ..host import FmuHost
+        h = self._hosts.get(interface)
+        if h is not None and (h.failed or h.closed):
+            h.close()
+            h = None
+        if h is None:
+            h = FmuHost(self.path, interface, name="study", model_description=self.md).open()
+            self._hosts[interface] = h
+        return h
+
+    def close(self):
+        """Close the open hosts (their extraction folders are removed)."""
+        for h in self._hosts.values():
+            h.close()
+        self._hosts.clear()
 
 
 _PREPARED: dict = {}
@@ -188,7 +214,8 @@ def simulate_point(fmu: _Prepared, spec: Spec, point: dict, t0: float) -> Run:
                        input=inp, fmi_type=kw.get("fmi_type") or "CoSimulation",
                        output_interval=kw.get("output_interval"), step_size=kw.get("step_size"),
                        tolerance=kw.get("tolerance"), solver=kw.get("solver") or "CVode",
-                       model_description=fmu.md, validate=False, step_finished=step_finished)
+                       validate=False, step_finished=step_finished,
+                       host=fmu.host(kw.get("fmi_type") or "CoSimulation"))
     except SimulationError:
         if not stopped:
             raise
