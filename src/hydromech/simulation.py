@@ -87,6 +87,8 @@ def simulate(fmu, stop_time: float = 1.0, *, start_time: float = 0.0, start_valu
         return res
 
     own = host is None
+    if not own and host.interface != fmi_type:
+        raise ValueError(f"simulate: the host runs {host.interface}, not {fmi_type}")
     try:
         if own:
             host = FmuHost(path, fmi_type, name="simulate", on_message=on_message,
@@ -97,8 +99,6 @@ def simulate(fmu, stop_time: float = 1.0, *, start_time: float = 0.0, start_valu
             with host:
                 result = run(host)
         else:
-            if host.interface != fmi_type:
-                raise ValueError(f"simulate: the host runs {host.interface}, not {fmi_type}")
             for k in ("model_description", "visible", "debug_logging", "fmi_call_logger"):
                 kwargs.pop(k, None)         # the host was instantiated with its own
             try:

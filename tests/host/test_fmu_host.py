@@ -205,3 +205,19 @@ def test_a_study_runs_its_points_on_one_instance_reset_between_them(msd_fmu, own
     np.testing.assert_allclose(list(table["x"]), expected, atol=2e-6)
     assert len(opened) == 2 and len(set(opened)) == 2
     assert os.listdir(own_tmp) == []                    # the study closed its hosts
+
+
+def test_simulate_on_an_open_host_resets_it_between_runs(msd_fmu, own_tmp):
+    t = np.linspace(0.0, 0.3, 31)
+    with FmuHost(msd_fmu) as host:
+        for fast in (True, False, True):
+            for m in (8.0, 2.0):
+                res = hydromech.simulate(msd_fmu, stop_time=0.3, output_interval=0.01,
+                                         output=["x"], start_values={"m.m": m},
+                                         tolerance=1e-8, fast=fast, host=host)
+                np.testing.assert_allclose(res["x"], free_response(t, m), atol=2e-6)
+        folder = host.unzipdir
+        assert os.path.isdir(folder) and not host.failed
+        with pytest.raises(ValueError, match="not ModelExchange"):
+            hydromech.simulate(msd_fmu, stop_time=0.3, fmi_type="ModelExchange", host=host)
+    assert not os.path.exists(folder) and os.listdir(own_tmp) == []
