@@ -73,13 +73,39 @@ class Run:
 
 class _Prepared:
     """An FMU file as a worker holds it: the path of the .fmu and its model description, read
-    once per process."""
+    once per process, and one open FmuHost per interface that the points run on in turn
+    (reset between them; a new one after a failed run; closed when the process ends)."""
 
     def __init__(self, path):
+        from multiprocessing import util
+
         from fmpy import read_model_description
         self.path = path
         self.md = read_model_description(path, validate=False)
         self.guid = self.md.guid
+        self._hosts: dict = {}
+        # run at the exit of this process, a worker's too (multiprocessing calls its
+        # finalizers there; atexit handlers are not run in a pool's workers)
+        util.Finalize(self, self.close, exitpriority=10)
+
+    def host(self, interface: str):
+        """The open FmuHost of this FMU for ``interface`` ('CoSimulation' or
+        'ModelExchange')."""
+        from ..host import FmuHost
+        h = self._hosts.get(interface)
+        if h is not None and (h.failed or h.closed):
+            h.close()
+            h = None
+        if h is None:
+            h = FmuHost(self.path, interface, name="study", model_description=self.md).open()
+            self._hosts[interface] = h
+        return h
+
+    def close(self):
+        """Close the open hosts (their extraction folders are removed)."""
+        for h in self._hosts.values():
+            h.close()
+        self._hosts.clear()
 
 
 _PREPARED: dict = {}
@@ -188,7 +214,8 @@ def simulate_point(fmu: _Prepared, spec: Spec, point: dict, t0: float) -> Run:
                        input=inp, fmi_type=kw.get("fmi_type") or "CoSimulation",
                        output_interval=kw.get("output_interval"), step_size=kw.get("step_size"),
                        tolerance=kw.get("tolerance"), solver=kw.get("solver") or "CVode",
-                       model_description=fmu.md, validate=False, step_finished=step_finished)
+                       validate=False, step_finished=step_finished,
+                       host=fmu.host(kw.get("fmi_type") or "CoSimulation"))
     except SimulationError:
         if not stopped:
             raise
@@ -255,7 +282,7 @@ def run(fmu, points, metrics=None, *, experiment=None, stop_time=None, start_tim
     from fmpy import read_model_description
 
     from .backends import make_backend
-    from .progress import Progress
+    from ..core.progress import Progress
 
     path = os.fspath(fmu)
     if not os.path.isfile(path):
@@ -294,7 +321,8 @@ def run(fmu, points, metrics=None, *, experiment=None, stop_time=None, start_tim
 
     results = dict(done)
     be = make_backend(backend, workers) if todo else None
-    bar = Progress(len(set(keys)), initial=len(done), enabled=progress)
+    bar = Progress(len(set(keys)), initial=len(done), enabled=progress, desc="study",
+                   unit="run")
     try:
         if todo:
             for res in be.run(path, md.guid, spec, todo):
