@@ -15,8 +15,9 @@ band power, divided by its irreducible spread:
     s_k^2 = 2 / (K B_k) + c_k^2 + tol^2
 
 where 2 / (K B_k) is the variance of the two Welch estimates (K segments, B_k bins in the
-band), c_k the change of the model's own band power with the solver's tolerance (its chaos
-in statistics) and tol the model tolerance in power.  The sensor noise's PSD is added to the
+band), c_k the RMS change of the model's own band power between its realisations (runs at
+solver tolerances 10x and 30x tighter: its chaos in statistics; at least the median over the
+channel's bands) and tol the model tolerance in power.  The sensor noise's PSD is added to the
 model's, since the recording's band power holds it.
 """
 from __future__ import annotations
