@@ -469,6 +469,13 @@ def _known(model, c):
     return model.states[c] if c < nx else model.inputs[c - nx]
 
 
+def _nominal(info: VarInfo) -> float | None:
+    """A declared nominal of a calculated variable (an output's ``add_output(..., nominal=)``,
+    a component variable's), or None for FMI's default 1.0, which need not be written."""
+    nom = info.nominal
+    return None if nom is None or float(nom) == 1.0 else float(nom)
+
+
 def _model_info(model, lay, deps) -> ModelInfo:
     svars = []
     state_vr = {x: lay.vr[x] for x in model.states}
@@ -498,10 +505,10 @@ def _model_info(model, lay, deps) -> ModelInfo:
                                 info.start, info.unit, info.description, nominal=info.nominal)
         elif kind == "output":
             sv = ScalarVariable(sym.name, lay.vr[sym], "output", "continuous", "calculated",
-                                None, info.unit, info.description)
+                                None, info.unit, info.description, nominal=_nominal(info))
         else:
             sv = ScalarVariable(sym.name, lay.vr[sym], "local", "continuous", "calculated",
-                                None, info.unit, info.description)
+                                None, info.unit, info.description, nominal=_nominal(info))
         if kind != "input":
             # a declared range (a chamber volume > 0, a pressure above vacuum) is checked by the
             # runtime at every accepted step: leaving it is a failed step, not a result
