@@ -59,3 +59,28 @@ def test_declared_output_nominals_are_in_the_model_description(filling_fmu):
     # component variables keep theirs too: the pressure state, the resistance's flow
     assert float(var["vol.p"].nominal) == 1e7
     assert float(var["res.q"].nominal) == 1e-4
+
+
+def test_pressures_positions_and_flows_display_in_bar_mm_and_litres_per_minute(filling_fmu):
+    md = read_model_description(str(filling_fmu), validate=True)
+    units = {u.name: {d.name: (d.factor, d.offset) for d in u.displayUnits}
+             for u in md.unitDefinitions}
+    # value_display = factor * value_unit (FMI 2.0, 2.2.2), by the units' definitions:
+    # 1 bar = 1e5 Pa, 1 mm = 1e-3 m, 1 l = 1e-3 m3 and 1 min = 60 s
+    assert units["Pa"] == {"bar": (pytest.approx(1e-5, rel=1e-15), 0.0)}
+    assert units["m"] == {"mm": (pytest.approx(1e3, rel=1e-15), 0.0)}
+    assert units["m3/s"] == {"l/min": (pytest.approx(60e3, rel=1e-15), 0.0)}
+    assert units["N"] == {}                         # no display unit of that dimension
+    var = {v.name: v for v in md.modelVariables}
+    assert (var["p"].displayUnit, var["vol.p"].displayUnit, var["res.dp"].displayUnit) \
+        == ("bar", "bar", "bar")
+    assert (var["x"].displayUnit, var["m.s"].displayUnit) == ("mm", "mm")
+    assert var["q"].displayUnit == "l/min"
+    assert var["m.v"].displayUnit is None           # m/s: none offered
+    # a simulated pressure, position and flow shown in their display units
+    res = simulate_fmu(str(filling_fmu), stop_time=0.05, output=["p", "q", "x"],
+                       output_interval=0.01)
+    p, q, x = res["p"][-1], res["q"][-1], res["x"][-1]
+    assert p * units["Pa"]["bar"][0] == pytest.approx(p / 1e5, rel=1e-12)
+    assert x * units["m"]["mm"][0] == pytest.approx(x / 1e-3, rel=1e-12)
+    assert q * units["m3/s"]["l/min"][0] == pytest.approx(q / (1e-3 / 60), rel=1e-12)

@@ -14,7 +14,7 @@ import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 
 from .model_info import ModelInfo, ScalarVariable
-from .units import is_dimensionless_spelling, parse_unit
+from .units import display_units, is_dimensionless_spelling, parse_unit
 
 # Log categories of the runtime (hm_runtime.h), in its order.
 LOG_CATEGORIES = (
@@ -226,7 +226,10 @@ def model_description_xml(info: ModelInfo, *, source_files: Sequence[str] = ()) 
             attrs = {k: str(e) for k, e in base.as_dict().items()}
             if base.factor != 1.0:
                 attrs["factor"] = _fmt(base.factor)
-            ET.SubElement(ET.SubElement(defs, "Unit", {"name": name}), "BaseUnit", attrs)
+            unit = ET.SubElement(defs, "Unit", {"name": name})
+            ET.SubElement(unit, "BaseUnit", attrs)
+            for display, factor in display_units(base):
+                ET.SubElement(unit, "DisplayUnit", {"name": display, "factor": _fmt(factor)})
 
     cats = ET.SubElement(root, "LogCategories")
     for name, text in LOG_CATEGORIES:
@@ -256,6 +259,9 @@ def model_description_xml(info: ModelInfo, *, source_files: Sequence[str] = ()) 
         real: dict[str, str] = {}
         if not is_dimensionless_spelling(v.unit):
             real["unit"] = v.unit
+            shown = display_units(units[v.unit])
+            if shown:
+                real["displayUnit"] = shown[0][0]
         if v.min is not None and math.isfinite(v.min):
             real["min"] = _fmt(v.min)
         if v.max is not None and math.isfinite(v.max):

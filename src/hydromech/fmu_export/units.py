@@ -154,3 +154,23 @@ def parse_unit(unit: str, variable: str = "?") -> BaseUnit:
 def is_dimensionless_spelling(unit: str | None) -> bool:
     """'' / None / '1' / '-': dimensionless, written without a unit attribute."""
     return unit is None or unit.strip() in ("", "1", "-")
+
+
+#: Display units offered to importers (FMI 2.0, section 2.2.2: DisplayUnit), by name: a unit
+#: whose dimension is the display unit's gets it as a DisplayUnit of its Unit definition, and
+#: its variables name it as their displayUnit, so a tool shows pressures in bar, positions in
+#: mm and flows in l/min while the FMU computes in SI.
+DISPLAY_UNITS = ("bar", "mm", "l/min")
+
+
+def display_units(unit: BaseUnit) -> list[tuple[str, float]]:
+    """(name, factor) of the display units for a unit: value_display = factor * value_unit
+    (FMI 2.0's DisplayUnit, offset 0).  Empty when none has the unit's dimension, or when the
+    unit is that display unit already."""
+    out = []
+    for name in DISPLAY_UNITS:
+        d = parse_unit(name)
+        if d.exponents == unit.exponents and not math.isclose(d.factor, unit.factor,
+                                                              rel_tol=1e-12):
+            out.append((name, unit.factor / d.factor))
+    return out
