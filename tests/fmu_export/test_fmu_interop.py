@@ -84,3 +84,49 @@ def test_pressures_positions_and_flows_display_in_bar_mm_and_litres_per_minute(f
     assert p * units["Pa"]["bar"][0] == pytest.approx(p / 1e5, rel=1e-12)
     assert x * units["m"]["mm"][0] == pytest.approx(x / 1e-3, rel=1e-12)
     assert q * units["m3/s"]["l/min"][0] == pytest.approx(q / (1e-3 / 60), rel=1e-12)
+
+
+def test_positive_aliases_share_a_value_reference_and_negated_ones_do_not(filling_fmu):
+    """FMI 2.0, 2.2.7: variables with the same value reference are aliases, equal at all
+    times.  The filling's connections make a = b aliases (the resistance's flow is the
+    volume's inflow, the spring's end is at the mass) and a = -b ones (the flow out of the
+    source); every name stays readable, and the values say which is which."""
+    md = read_model_description(str(filling_fmu), validate=True)
+    var = {v.name: v for v in md.modelVariables}
+    vr = {name: v.valueReference for name, v in var.items()}
+    assert vr["vol.port.p"] == vr["res.port_b.p"] == vr["vol.p"]          # the state itself
+    assert vr["m.flange.s"] == vr["k.flange_b.s"] == vr["m.s"]
+    assert vr["res.q"] == vr["res.port_a.q"] == vr["vol.port.q"]
+    assert vr["src.port.q"] != vr["vol.port.q"]                            # src.port.q = -q
+    assert vr["m.flange.f"] != vr["k.flange_b.f"]                          # m.flange.f = -f
+    # outputs keep their own variable (ModelStructure lists each once) though x = m.s
+    assert vr["x"] != vr["m.s"] and vr["p"] != vr["vol.p"]
+    assert len(set(vr.values())) < len(vr)
+    # within a set of aliases: one variability, at most one variable that may be set
+    # (a parameter, an input or one with a start value), derivative= only once
+    groups: dict[int, list] = {}
+    for v in md.modelVariables:
+        groups.setdefault(v.valueReference, []).append(v)
+    for members in groups.values():
+        assert len({v.variability for v in members}) == 1, [v.name for v in members]
+        settable = [v for v in members if v.causality in ("parameter", "input")
+                    or v.start is not None]
+        assert len(settable) <= 1, [v.name for v in settable]
+        assert sum(v.derivative is not None for v in members) <= 1
+    # every name is reachable through fmpy, in both interfaces, with the values of the
+    # equations a = b and a = -b
+    names = ["vol.p", "vol.port.p", "res.port_b.p", "res.q", "vol.port.q", "src.port.q",
+             "m.s", "m.flange.s", "k.flange_b.s", "k.flange_b.f", "m.flange.f", "x"]
+    for fmi_type in ("CoSimulation", "ModelExchange"):
+        res = simulate_fmu(str(filling_fmu), fmi_type=fmi_type, stop_time=0.05,
+                           output_interval=0.005, output=names)
+        for a, b in (("vol.port.p", "vol.p"), ("res.port_b.p", "vol.p"), ("res.q", "vol.port.q"),
+                     ("m.flange.s", "m.s"), ("k.flange_b.s", "m.s"), ("x", "m.s")):
+            assert np.array_equal(res[a], res[b]), (fmi_type, a, b)
+        assert np.array_equal(res["src.port.q"], -res["vol.port.q"])
+        assert np.array_equal(res["m.flange.f"], -res["k.flange_b.f"])
+        # and they are the physics: the inflow fills the volume, the spring pulls the mass
+        t = res["time"]
+        assert np.allclose(res["vol.p"], P_S * (1 - np.exp(-t / TAU)), rtol=1e-3, atol=1e3)
+        assert np.allclose(res["m.s"], 0.01 * np.cos(10.0 * t), rtol=0, atol=2e-6)
+        assert np.allclose(np.abs(res["k.flange_b.f"]), 100.0 * np.abs(res["m.s"]), atol=1e-9)

@@ -62,10 +62,13 @@ def fmi_name(name: str) -> str:
 
 @dataclass
 class Layout:
-    """Where every real lives in r[]."""
+    """Where every real lives in r[]; a positive alias (a = b) has no slot of its own but
+    b's: alias_of[a] = b, and vr[a] = vr[b] (FMI 2.0 alias variables share a value
+    reference, section 2.2.7)."""
     order: list[sp.Symbol] = field(default_factory=list)
     kind: dict[sp.Symbol, str] = field(default_factory=dict)
     vr: dict[sp.Symbol, int] = field(default_factory=dict)
+    alias_of: dict[sp.Symbol, sp.Symbol] = field(default_factory=dict)
 
     def add(self, sym, kind):
         if sym in self.vr:
@@ -91,9 +94,40 @@ def layout(model: CompiledModel) -> Layout:
     for b in model.blocks:
         for v in b.unknowns:
             lay.add(v, "local")
+    shared = positive_aliases(model, lay)
     for a in model.aliases:
-        lay.add(a, "local")
+        if a in shared:
+            lay.alias_of[a] = shared[a]
+            lay.vr[a] = lay.vr[shared[a]]
+            lay.kind[a] = "alias"
+        else:
+            lay.add(a, "local")
     return lay
+
+
+def positive_aliases(model: CompiledModel, lay: Layout) -> dict[sp.Symbol, sp.Symbol]:
+    """alias -> the variable whose value reference it shares: every alias a = b (b itself
+    resolved through such aliases) of a state, derivative, input, output or algebraic of the
+    same unit.  Not shared, as FMI 2.0 aliases need one variability and at most one settable
+    member: outputs (each keeps its own variable, listed in ModelStructure), aliases of a
+    parameter or of time, negated aliases (a = -b) and any other expression."""
+    out: dict[sp.Symbol, sp.Symbol] = {}
+
+    def unit(sym):
+        vi = model.var_info.get(sym)
+        return vi.unit if vi else ""
+
+    outputs = set(model.outputs)
+    for a, e in model.aliases.items():
+        if a in outputs or a in lay.vr or not isinstance(e, sp.Symbol):
+            continue
+        target = out.get(e, e)          # aliases are in dependency order: e resolved already
+        if target not in lay.vr or lay.kind[target] == "parameter":
+            continue
+        if (unit(a) or "") != (unit(target) or ""):
+            continue
+        out[a] = target
+    return out
 
 
 class _Emitter:
@@ -279,7 +313,7 @@ def generate(model: CompiledModel, jacobian: str = "auto") -> ModelInfo:
     if jacobian not in ("auto", "unrolled", "vector"):
         raise ValueError(f"jacobian must be 'auto', 'unrolled' or 'vector', not {jacobian!r}")
     lay = layout(model)
-    names = {s: f"r[{lay.vr[s]}]" for s in lay.order}
+    names = {s: f"r[{lay.vr[s]}]" for s in (*lay.order, *lay.alias_of)}
     names[time] = "t"
     for k in range(len(model.indicators)):
         names[sp.Symbol(f"__mode_{k}", real=True)] = f"((double)modes[{k}])"
@@ -314,7 +348,7 @@ def generate(model: CompiledModel, jacobian: str = "auto") -> ModelInfo:
                 _newton_block(em, b, lay, model, i)
                 eval_cuts.append(len(em.lines))
                 max_work = max(max_work, len(b.unknowns) ** 2 + 2 * len(b.unknowns))
-    em.assign([(names[a], e) for a, e in model.aliases.items()])
+    em.assign([(names[a], e) for a, e in model.aliases.items() if a not in lay.alias_of])
     limit = MAX_FUNCTION_CHARS if vector else None
     helpers, eval_body = _split_function(
         "hm_eval", "hm_ctx *ctx, double t, double *r, const int *modes", "ctx, t, r, modes",
@@ -513,6 +547,12 @@ def _model_info(model, lay, deps) -> ModelInfo:
             # a declared range (a chamber volume > 0, a pressure above vacuum) is checked by the
             # runtime at every accepted step: leaving it is a failed step, not a result
             sv.min, sv.max = info.min, info.max
+        svars.append(sv)
+    for a, target in lay.alias_of.items():
+        info = model.var_info.get(a) or VarInfo(a)
+        sv = ScalarVariable(a.name, lay.vr[a], "local", "continuous", "calculated", None,
+                            info.unit, info.description, nominal=_nominal(info), alias=True)
+        sv.min, sv.max = info.min, info.max
         svars.append(sv)
     for sv in svars:
         sv.name = fmi_name(sv.name)

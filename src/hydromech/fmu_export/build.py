@@ -250,7 +250,7 @@ def _compare_layout(lay: _Layout, info: ModelInfo) -> None:
     declared = sorted(v.vr for v in info.variables if v.causality == "parameter")
     if sorted(params) != declared:
         raise fail(f"hm_params = {params}, the parameters of ModelInfo are {declared}")
-    by_vr = {v.vr: v for v in info.variables}
+    by_vr = {v.vr: v for v in info.variables if not v.alias}
     for i, vr in enumerate(params):
         v = by_vr[vr]
         lo = -math.inf if v.min is None else v.min
@@ -259,6 +259,8 @@ def _compare_layout(lay: _Layout, info: ModelInfo) -> None:
             raise fail(f"range of parameter '{v.name}' is [{lay.param_min[i]}, "
                        f"{lay.param_max[i]}] in model.c, [{lo}, {hi}] in ModelInfo")
     for v in info.variables:
+        if v.alias:        # an alias has no slot (nor name) of its own in model.c
+            continue
         cname = (lay.names[v.vr] or b"").decode()
         if cname != v.name:
             raise fail(f"vr {v.vr} is '{cname}' in model.c, '{v.name}' in ModelInfo")

@@ -73,18 +73,29 @@ def _check(info: ModelInfo) -> dict[int, ScalarVariable]:
     """Check the ModelInfo against FMI 2.0; returns the variables by vr."""
     by_vr: dict[int, ScalarVariable] = {}
     names: set[str] = set()
+    aliases: list[ScalarVariable] = []
     for v in info.variables:
         who = f"variable '{v.name}' (vr {v.vr})"
         if not isinstance(v.vr, int) or v.vr < 0:
             raise ValueError(f"{who}: value reference must be an int >= 0")
-        if v.vr in by_vr:
-            raise ValueError(f"{who}: value reference already used by '{by_vr[v.vr].name}'")
         if v.name in names:
             raise ValueError(f"{who}: name used twice")
         if not v.name or v.name != v.name.strip():
             raise ValueError(f"{who}: name is empty or has leading/trailing blanks")
-        by_vr[v.vr] = v
         names.add(v.name)
+        if v.alias:
+            # FMI 2.0, 2.2.7: variables of one value reference have the same value; of a set of
+            # aliases at most one may be set, so an alias is a calculated local
+            if (v.causality, v.variability) != ("local", "continuous") or v.start is not None \
+                    or v.derivative is not None:
+                raise ValueError(f"{who}: an alias must be a continuous calculated local "
+                                 f"without start value or derivative attribute")
+            aliases.append(v)
+        elif v.vr in by_vr:
+            raise ValueError(f"{who}: value reference already used by '{by_vr[v.vr].name}' "
+                             f"(only an alias may share it)")
+        else:
+            by_vr[v.vr] = v
         allowed = _INITIAL.get((v.causality, v.variability))
         initial = effective_initial(v)
         if allowed and v.initial is not None and v.initial not in allowed:
@@ -116,6 +127,16 @@ def _check(info: ModelInfo) -> dict[int, ScalarVariable]:
                              f"{v.max}]")
         if v.nominal is not None and not (v.nominal > 0 and math.isfinite(v.nominal)):
             raise ValueError(f"{who}: nominal = {v.nominal} must be finite and > 0")
+
+    for v in aliases:
+        target = by_vr.get(v.vr)
+        if target is None:
+            raise ValueError(f"alias '{v.name}' (vr {v.vr}): no variable of that value "
+                             f"reference that is not an alias")
+        if target.variability != v.variability:
+            raise ValueError(f"alias '{v.name}' (vr {v.vr}) is {v.variability}, but "
+                             f"'{target.name}' of the same value reference is "
+                             f"{target.variability}")
 
     def known(vr: int, role: str) -> ScalarVariable:
         if vr not in by_vr:
@@ -181,8 +202,10 @@ def model_description_xml(info: ModelInfo, *, source_files: Sequence[str] = ()) 
     """
     by_vr = _check(info)
     ident = model_identifier(info.model_name)
-    ordered = sorted(info.variables, key=lambda v: v.vr)
-    index = {v.vr: i + 1 for i, v in enumerate(ordered)}   # FMI indices are 1-based
+    # by value reference, each alias after the variable it shares it with
+    ordered = sorted(info.variables, key=lambda v: (v.vr, v.alias))
+    # FMI indices are 1-based; ModelStructure and derivative= name the variable, never an alias
+    index = {v.vr: i + 1 for i, v in enumerate(ordered) if not v.alias}
     derivative_of = dict(zip(info.derivatives, info.states))
 
     root = ET.Element("fmiModelDescription", {
@@ -270,7 +293,7 @@ def model_description_xml(info: ModelInfo, *, source_files: Sequence[str] = ()) 
             real["nominal"] = _fmt(v.nominal)
         if v.start is not None:
             real["start"] = _fmt(v.start)
-        if v.vr in derivative_of:
+        if v.vr in derivative_of and not v.alias:
             real["derivative"] = str(index[derivative_of[v.vr]])
         ET.SubElement(sv, "Real", real)
 

@@ -26,6 +26,9 @@ class ScalarVariable:
     max: float | None = None
     nominal: float | None = None
     derivative: int | None = None  # vr of the state this variable is the derivative of
+    # an alias (FMI 2.0, 2.2.7): shares its vr with the one variable of that vr that is not
+    # an alias, has the same value always, and is a calculated local without a start value
+    alias: bool = False
 
 
 @dataclass
