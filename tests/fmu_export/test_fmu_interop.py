@@ -10,9 +10,11 @@ import math
 import numpy as np
 import pytest
 from fmpy import read_model_description, simulate_fmu
+from fmpy.fmi1 import FMICallException
 
 from hydromech import System
 from hydromech.components import hydraulic as hy
+from hydromech.components import signal as sg
 from hydromech.components import translational as tr
 
 P_S = 100e5            # supply [Pa]
@@ -130,3 +132,228 @@ def test_positive_aliases_share_a_value_reference_and_negated_ones_do_not(fillin
         assert np.allclose(res["vol.p"], P_S * (1 - np.exp(-t / TAU)), rtol=1e-3, atol=1e3)
         assert np.allclose(res["m.s"], 0.01 * np.cos(10.0 * t), rtol=0, atol=2e-6)
         assert np.allclose(np.abs(res["k.flange_b.f"]), 100.0 * np.abs(res["m.s"]), atol=1e-9)
+
+
+def p_loop(name="ploop"):
+    """A P controller on an integrating plant, y' = K_p (r - y), y(0) = 0, the set-point r
+    a Step (height at t >= t0): y = r + (y_0 - r) exp(-K_p (t - t_0)) while K_p and r hold."""
+    s = System(name, "proportional control of an integrator")
+    r = s.add(sg.Step("r", height=1.0, t0=0.0))
+    pid = s.add(sg.PID("pid", error_input=False, K_p=5.0))
+    plant = s.add(sg.TransferFunction("plant", num=[1.0], den=[1.0, 0.0]))
+    s.connect(r.y, pid.u_s)
+    s.connect(plant.y, pid.u_m)
+    s.connect(pid.y, plant.u)
+    s.add_output("y", plant.y.v)
+    return s
+
+
+def _piecewise_first_order(times, pieces, y0=0.0):
+    """y of y' = k (r - y), y(0) = y0, for pieces [(t_start, k, r), ...], each holding until
+    the next one starts."""
+    out = np.empty_like(times)
+    ends = [p[0] for p in pieces[1:]] + [np.inf]
+    for (t_a, k, r), t_b in zip(pieces, ends):
+        sel = (times >= t_a) & (times <= t_b)
+        out[sel] = r + (y0 - r) * np.exp(-k * (times[sel] - t_a))
+        if t_b < np.inf:
+            y0 = r + (y0 - r) * math.exp(-k * (t_b - t_a))
+    return out
+
+
+def test_gains_and_set_points_are_tunable_and_honoured_between_co_simulation_steps(
+        export, instance):
+    """K_p and the Step's height and time change between fmi2DoStep calls; the result is the
+    closed form with those values piecewise.  Moving the step time t0 past the present turns
+    the set-point off again (the indicator t - t0 changes sign at the communication point)
+    and on at the new t0: a parameter inside an event condition is safe to tune."""
+    fmu = export(p_loop())
+    md = read_model_description(str(fmu))
+    var = {v.name: v for v in md.modelVariables}
+    for name in ("pid.K_p", "pid.K_i", "r.height", "r.t0", "solver.rtol"):
+        assert (var[name].causality, var[name].variability) == ("parameter", "tunable"), name
+    fmi = instance(fmu, "CS")
+    fmi.fmu.setupExperiment(startTime=0.0, stopTime=1.0)
+    fmi.fmu.enterInitializationMode()
+    fmi.fmu.exitInitializationMode()
+    h, times, ys = 0.01, [0.0], [fmi.get("y")[0]]
+    changes = {30: {"pid.K_p": 20.0}, 60: {"r.height": 2.0, "r.t0": 0.8}}
+    for k in range(100):
+        if k in changes:
+            fmi.set(**changes[k])
+        fmi.fmu.doStep(currentCommunicationPoint=k * h, communicationStepSize=h)
+        times.append((k + 1) * h)
+        ys.append(fmi.get("y")[0])
+    expected = _piecewise_first_order(np.array(times), [(0.0, 5.0, 1.0), (0.3, 20.0, 1.0),
+                                                        (0.6, 20.0, 0.0), (0.8, 20.0, 2.0)])
+    assert np.max(np.abs(np.array(ys) - expected)) < 2e-5
+    assert ys[80] == pytest.approx(expected[80], abs=2e-5)     # the step at t0 = 0.8 exactly
+    # a tuned value outside its declared range is refused, the value kept
+    with pytest.raises(FMICallException):
+        fmi.set(**{"pid.T_f": -1.0})
+
+
+def test_dependent_quantities_follow_a_tuned_parameter_in_model_exchange(export, instance):
+    """In Model Exchange a tunable parameter is set in event mode: the filling's supply
+    pressure (a set-point) and its resistance, on which the time constant tau = R V / E
+    depends, change at t = 0.03; the volume then follows the new closed form."""
+    fmu = export(filling())
+    fmi = instance(fmu, "ME")
+    m = fmi.fmu
+    m.setupExperiment(startTime=0.0)
+    m.enterInitializationMode()
+    m.exitInitializationMode()
+    m.newDiscreteStates()
+    m.enterContinuousTimeMode()
+    nx = 3
+    from ctypes import c_double
+    state = (c_double * nx)()
+    m.getContinuousStates(state, nx)
+    y = np.array(list(state))
+    assert y[0] == 0.0                      # vol.p, the first state
+    dt, t, ts, ps = 1e-4, 0.0, [0.0], [y[0]]
+
+    def set_states(v):
+        m.setContinuousStates((c_double * nx)(*v), nx)
+
+    def deriv(t, v):
+        m.setTime(t)
+        set_states(v)
+        out = (c_double * nx)()
+        m.getDerivatives(out, nx)
+        return np.array(list(out))
+
+    for k in range(600):
+        if k == 300:                       # t = 0.03: event mode, tune, back
+            m.enterEventMode()
+            fmi.set(**{"src.p": 50e5, "res.R": 4 * R})
+            m.newDiscreteStates()
+            m.enterContinuousTimeMode()
+        k1 = deriv(t, y)
+        k2 = deriv(t + dt / 2, y + dt / 2 * k1)
+        k3 = deriv(t + dt / 2, y + dt / 2 * k2)
+        k4 = deriv(t + dt, y + dt * k3)
+        y = y + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        t = (k + 1) * dt
+        set_states(y)
+        m.setTime(t)
+        m.completedIntegratorStep()
+        ts.append(t)
+        ps.append(fmi.get("p")[0])
+    ts, ps = np.array(ts), np.array(ps)
+    p1 = P_S * (1 - math.exp(-0.03 / TAU))
+    tau2 = 4 * R * V / E
+    expected = np.where(ts <= 0.03, P_S * (1 - np.exp(-ts / TAU)),
+                        50e5 + (p1 - 50e5) * np.exp(-(ts - 0.03) / tau2))
+    assert np.max(np.abs(ps - expected)) < 1e-6 * P_S
+    # in continuous-time mode even a tunable parameter may not change (FMI 2.0, 3.2.3)
+    with pytest.raises(FMICallException):
+        fmi.set(**{"src.p": 60e5})
+
+
+def test_structural_parameters_stay_fixed(export, instance):
+    """Fixed, from the evidence of the compiled model and the declarations: a lever's ratio
+    (index reduction differentiated s_b = n s_a, assuming n constant), hard-stop positions
+    (checked against each other when built: Param(tunable=False)); the rest is tunable."""
+    s = System("stops", "two masses on a lever, one between hard stops")
+    m1 = s.add(tr.Mass("m1", m=1.0, s0=0.01))
+    m2 = s.add(tr.Mass("m2", m=0.5, s0=0.02))
+    k = s.add(tr.Spring("k", c=100.0))
+    fx = s.add(tr.Fixed("fx"))
+    lv = s.add(tr.Lever("lv", n=2.0))
+    stop = s.add(tr.HardStop("stop", s_min=-0.05, s_max=0.05))
+    s.connect(fx.flange, k.flange_a)
+    s.connect(k.flange_b, m1.flange, lv.flange_a)
+    s.connect(lv.flange_b, m2.flange, stop.flange)
+    s.add_output("x", m2.s, unit="m")
+    path = export(s)
+    var = _variables(path)
+    variability = {n: v.variability for n, v in var.items() if v.causality == "parameter"}
+    assert variability["lv.n"] == "fixed"
+    assert variability["stop.s_min"] == variability["stop.s_max"] == "fixed"
+    for name in ("m1.m", "m2.m", "k.c", "stop.K", "stop.D", "solver.rtol"):
+        assert variability[name] == "tunable", name
+    # and the runtime holds to it: a fixed parameter is refused between steps
+    fmi = instance(path, "CS")
+    fmi.fmu.setupExperiment(startTime=0.0)
+    fmi.fmu.enterInitializationMode()
+    fmi.set(**{"lv.n": 3.0})                    # before initialization ends: allowed
+    fmi.fmu.exitInitializationMode()
+    fmi.fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.01)
+    with pytest.raises(FMICallException):
+        fmi.set(**{"lv.n": 2.0})
+    fmi.set(**{"k.c": 200.0})                   # a tunable one is accepted
+    fmi.fmu.doStep(currentCommunicationPoint=0.01, communicationStepSize=0.01)
+
+
+def step_and_table_loop(name="events"):
+    """p_loop whose set-point is a Step at t0 = 0.35 plus a held table, played from
+    t0 = 0.1, whose points at 0, 0.1, 0.5 fall at t = 0.1 (the first point: no change of the
+    value), 0.2 (up by 1) and 0.6 (up by 2)."""
+    s = System(name, "proportional control of an integrator, set-point with time events")
+    r = s.add(sg.Step("r", height=1.0, t0=0.35))
+    tab = s.add(sg.TablePlayback("tab", [0.0, 0.1, 0.5], [0.0, 1.0, 3.0], kind="hold", t0=0.1))
+    add = s.add(sg.Add("add"))
+    pid = s.add(sg.PID("pid", error_input=False, K_p=5.0))
+    plant = s.add(sg.TransferFunction("plant", num=[1.0], den=[1.0, 0.0]))
+    s.connect(r.y, add.u1)
+    s.connect(tab.y, add.u2)
+    s.connect(add.y, pid.u_s)
+    s.connect(plant.y, pid.u_m)
+    s.connect(pid.y, plant.u)
+    s.add_output("y", plant.y.v)
+    s.add_output("setpoint", add.y.v)
+    return s
+
+
+#: (start, gain, set-point) of the pieces of step_and_table_loop's closed form
+EVENT_PIECES = [(0.0, 5.0, 0.0), (0.2, 5.0, 1.0), (0.35, 5.0, 2.0), (0.6, 5.0, 4.0)]
+
+
+def test_time_events_are_announced_in_model_exchange(export, instance):
+    fmu = export(step_and_table_loop())
+    fmi = instance(fmu, "ME")
+    m = fmi.fmu
+    m.setupExperiment(startTime=0.0)
+    m.enterInitializationMode()
+    m.exitInitializationMode()
+    announced = []
+    for t_next in (0.1, 0.2, 0.35, 0.6):
+        info = m.newDiscreteStates()            # (..., nextEventTimeDefined, nextEventTime)
+        assert info[4], f"no time event announced before {t_next}"
+        announced.append(info[5])
+        m.enterContinuousTimeMode()
+        m.setTime(info[5])                      # (the states need no integration here)
+        m.enterEventMode()
+    # each a time of its own: no event is announced twice, none after it happened
+    assert announced == [0.1, 0.2, 0.35, 0.6]
+    info = m.newDiscreteStates()
+    assert not info[4]                          # nothing after the last breakpoint
+    # fmpy's Model Exchange integration stops at them: the closed form, kinks included
+    res = simulate_fmu(str(fmu), fmi_type="ModelExchange", stop_time=1.0,
+                       output_interval=0.01, output=["y", "setpoint"])
+    t = res["time"]
+    assert np.max(np.abs(res["y"] - _piecewise_first_order(t, EVENT_PIECES))) < 1e-4
+
+
+def test_co_simulation_steps_exactly_to_time_events(export, instance):
+    """Inside a communication step the solver lands on t = 0.35 and on the breakpoints (the
+    runtime logs each), so the result follows the closed form with its kinks there, whatever
+    the communication grid (here 0.03 s: no communication point at 0.2, 0.35 or 0.6)."""
+    fmu = export(step_and_table_loop())
+    fmi = instance(fmu, "CS", logging_on=True)
+    fmi.fmu.setDebugLogging(True, ["logEvents"])
+    fmi.fmu.setupExperiment(startTime=0.0, stopTime=0.99)
+    fmi.fmu.enterInitializationMode()
+    fmi.fmu.exitInitializationMode()
+    h, times, ys = 0.03, [0.0], [0.0]
+    for k in range(33):
+        fmi.fmu.doStep(currentCommunicationPoint=k * h, communicationStepSize=h)
+        times.append((k + 1) * h)
+        ys.append(fmi.get("y")[0])
+    log = fmi.log()
+    for t_event in (0.2, 0.35, 0.6):
+        assert f"time event at t = {t_event:.17g} s" in log, log[-2000:]
+    expected = _piecewise_first_order(np.array(times), EVENT_PIECES)
+    assert np.max(np.abs(np.array(ys) - expected)) < 2e-5
+

@@ -19,7 +19,7 @@ from sympy.simplify.cse_main import tree_cse
 
 from ..compiler.model import CompiledModel
 from ..core.errors import ModelError
-from ..core.functions import TableDerivative, table_data
+from ..core.functions import Table, TableDerivative, table_data
 from ..core.variables import ParamInfo, VarInfo, der, time
 from ..fmu_export.model_info import ModelInfo, ScalarVariable
 from .printer import ModelPrinter
@@ -360,6 +360,9 @@ def generate(model: CompiledModel, jacobian: str = "auto") -> ModelInfo:
     em_z = emitter(names)
     em_z.assign([(f"z[{k}]", z) for k, z in enumerate(model.indicators)])
 
+    # ---- hm_next_time_event -------------------------------------------------------------
+    te_body = _time_events(model, emitter(names), table_nums)
+
     # ---- hm_jacobian: forward mode along the blocks ---------------------------------------
     if vector:
         tables, prologue, jac_lines, jac_cuts, deps, work_j = sj.vector_jacobian(
@@ -376,12 +379,64 @@ def generate(model: CompiledModel, jacobian: str = "auto") -> ModelInfo:
     info = _model_info(model, lay, deps)
     if vector:
         info.model_cflags = LARGE_MODEL_CFLAGS
-    src = _render(model, lay, info, eval_body, em_z.lines, jac_body, max_work, table_nums, helpers)
+    src = _render(model, lay, info, eval_body, em_z.lines, jac_body, max_work, table_nums, helpers,
+                  te_body)
     info.model_c = src
     digest = hashlib.sha1(src.encode()).hexdigest()
     info.guid = "{" + str(uuid.UUID(digest[:32])) + "}"
     info.model_c = src.replace("@GUID@", info.guid)
     return info
+
+
+def _time_events(model, em, tables) -> list[str]:
+    """The body of hm_next_time_event: the events whose time is known in advance, as
+    functions of the parameters (FMI 2.0 time events, nextEventTime): the zeros of event
+    indicators a t + c(p) (a Step's t0: t - t0), and the breakpoints of linear and hold tables
+    read at a t + b(p), a > 0 (TablePlayback: t - t0), where a value or a slope jumps.  Cosine
+    tables are smooth and give none."""
+    params = set(model.params) | {RTOL}
+    lines, seen = [], set()
+
+    def time_affine(x):
+        """(a, b) with x = a t + b, a a nonzero number and b of parameters only, or None."""
+        if time not in x.free_symbols or x.atoms(Table, TableDerivative) or x.has(sp.Piecewise):
+            return None
+        a = sp.diff(x, time)
+        if not a.is_number or a == 0:
+            return None
+        b = sp.expand(x - a * time)
+        return (a, b) if b.free_symbols <= params else None
+
+    for z in model.indicators:
+        ab = time_affine(sp.sympify(z))
+        if ab is None:
+            continue
+        a, b = ab
+        line = f"    te = {em.c(-b / a)}; if (te > t && te < best) best = te;"
+        if line not in seen:
+            seen.add(line)
+            lines.append(line)
+    exprs = [r for b in model.blocks for r in ([b.solution] if b.explicit else b.residuals)]
+    exprs += [*model.aliases.values(), *model.indicators]
+    uses = {}
+    for e in exprs:
+        for f in sorted(sp.sympify(e).atoms(Table), key=str):
+            uses.setdefault(str(f), f)
+    for f in uses.values():
+        k, x = int(f.args[0]), f.args[1]
+        xs, _, kind = table_data(k)
+        ab = time_affine(x)
+        if kind == "cosine" or len(xs) < 2 or ab is None or not ab[0] > 0 or k not in tables:
+            continue
+        a, b = ab
+        n = tables[k]
+        line = (f"    {{ const double b = {em.c(b)}; int i = hm_tseg_{n}({_c_double(float(a))} * t + b);"
+                f" for (; i < {len(xs)}; ++i) {{ te = (hm_tx_{n}[i] - b) / {_c_double(float(a))};"
+                " if (te > t) { if (te < best) best = te; break; } } }")
+        if line not in seen:
+            seen.add(line)
+            lines.append(line)
+    return lines
 
 
 def _jacobian(model, lay, names, levels, tables):
@@ -503,6 +558,29 @@ def _known(model, c):
     return model.states[c] if c < nx else model.inputs[c - nx]
 
 
+def tunable_parameters(model: CompiledModel) -> set[sp.Symbol]:
+    """The parameters exported tunable (FMI 2.0 variability="tunable": settable in Model
+    Exchange's event mode and between Co-Simulation steps).  The generated code keeps every
+    parameter symbolic and hm_eval evaluates all that depends on them (there are no
+    calculated parameters to refresh), the runtime re-evaluates and iterates the event modes at
+    the start of each step, so a parameter is tunable unless
+      - its declaration says not (Param(tunable=False): the component used its value when it
+        was built, e.g. to check it against another parameter),
+      - index reduction differentiated an equation it appears in (CompiledModel.
+        constraint_params: a lever ratio, a fixed position), where a jump would need an
+        impulsive change of the states the FMU does not make,
+      - or it appears in no equation of the compiled model (changing it would do nothing)."""
+    used = set()
+    for b in model.blocks:
+        for r in ([b.solution] if b.explicit else b.residuals):
+            used |= r.free_symbols
+    for e in (*model.aliases.values(), *model.indicators):
+        used |= sp.sympify(e).free_symbols
+    return {p for p, info in model.params.items()
+            if getattr(info, "tunable", True) and p in used
+            and p not in model.constraint_params}
+
+
 def _nominal(info: VarInfo) -> float | None:
     """A declared nominal of a calculated variable (an output's ``add_output(..., nominal=)``,
     a component variable's), or None for FMI's default 1.0, which need not be written."""
@@ -512,16 +590,19 @@ def _nominal(info: VarInfo) -> float | None:
 
 def _model_info(model, lay, deps) -> ModelInfo:
     svars = []
+    tunable = tunable_parameters(model)
     state_vr = {x: lay.vr[x] for x in model.states}
     for sym in lay.order:
         kind = lay.kind[sym]
         if sym in model.params:
             p: ParamInfo = model.params[sym]
-            svars.append(ScalarVariable(sym.name, lay.vr[sym], "parameter", "fixed", "exact",
+            svars.append(ScalarVariable(sym.name, lay.vr[sym], "parameter",
+                                        "tunable" if sym in tunable else "fixed", "exact",
                                         p.value, p.unit, p.description, p.min, p.max))
             continue
         if sym is RTOL:
-            svars.append(ScalarVariable(sym.name, lay.vr[sym], "parameter", "fixed", "exact",
+            # read by the embedded solver at the start of every fmi2DoStep
+            svars.append(ScalarVariable(sym.name, lay.vr[sym], "parameter", "tunable", "exact",
                                         DEFAULT_RTOL, "", "relative tolerance of the embedded "
                                         "Co-Simulation solver", 1e-14, 1e-1))
             continue
@@ -603,7 +684,7 @@ def _split_function(name, params, args, lines, cuts, prologue=(), limit=None):
 
 
 def _render(model, lay, info, eval_body, z_body, jac_body, max_work, tables,
-            helpers=()) -> str:
+            helpers=(), te_body=()) -> str:
     nr = len(lay.order)
     params = [s for s in lay.order if lay.kind[s] == "parameter"]
     start = []
@@ -680,6 +761,13 @@ def _render(model, lay, info, eval_body, z_body, jac_body, max_work, tables,
         "{",
         "    (void)ctx; (void)t; (void)r; (void)modes; (void)z;",
         *z_body,
+        "}", "",
+        "double hm_next_time_event(const double *r, double t)",
+        "{",
+        "    double best = INFINITY, te;",
+        "    (void)r; (void)t; (void)te;",
+        *te_body,
+        "    return best;",
         "}", "",
         "int hm_jacobian(hm_ctx *ctx, double t, const double *r, const int *modes, double *J)",
         "{",

@@ -45,6 +45,9 @@ def compile_system(system) -> CompiledModel:
     for s in flat.states:
         if s not in var_info:
             var_info[s] = derivative_info(s, var_info)
+    params = set(flat.params)
+    constraint_params = {s for e in flat.equations if e.level > 0
+                         for s in e.expr.free_symbols if s in params}
     return CompiledModel(flat.name, flat.description, flat.params, var_info, flat.states,
                          flat.inputs, flat.outputs, blocks, flat.aliases, flat.indicators,
-                         flat.dummies, timings)
+                         flat.dummies, timings, constraint_params)

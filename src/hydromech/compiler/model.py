@@ -29,6 +29,10 @@ class CompiledModel:
     indicators: list[sp.Expr]
     dummies: set = field(default_factory=set)
     timings: dict[str, float] = field(default_factory=dict)
+    #: parameters of the equations index reduction differentiated (constraints between
+    #: positions, such as a lever's ratio or a fixed point's position): their derivatives were
+    #: taken as zero, and a jump would need an impulsive change of the states
+    constraint_params: set = field(default_factory=set)
 
     @property
     def derivatives(self) -> list[sp.Symbol]:

@@ -189,12 +189,16 @@ class DoubleActingCylinder(Component):
         v [m/s] rod velocity, F_stop [N] end-stop force on the rod, q_leak [m3/s] leakage A -> B
     Ports: port_A, port_B (hydraulic), flange (rod, translational)
     """
-    A_p = Param(5.497e-4, "m2", "piston area (both sides)", min=0.0, min_inclusive=False)
+    # A_p, V_0 and S are checked against each other when the cylinder is built (V_0 > A_p S),
+    # a check the FMU cannot repeat: not tunable during a simulation
+    A_p = Param(5.497e-4, "m2", "piston area (both sides)", min=0.0, min_inclusive=False,
+                tunable=False)
     V_0 = Param(1.37e-4, "m3", "chamber volume at the centre incl. dead volume", min=0.0,
-                min_inclusive=False, fit=(0.3, 3.0))
+                min_inclusive=False, fit=(0.3, 3.0), tunable=False)
     E = Param(1.295e9, "Pa", "bulk modulus of the oil", min=0.0, min_inclusive=False,
               fit=(0.3, 2.0))
-    S = Param(0.125, "m", "half stroke (end stops at +-S)", min=0.0, min_inclusive=False)
+    S = Param(0.125, "m", "half stroke (end stops at +-S)", min=0.0, min_inclusive=False,
+              tunable=False)
     K_stop = Param(1e9, "N/m", "end-stop contact stiffness", min=0.0)
     D_stop = Param(1e5, "N s/m", "end-stop contact damping", min=0.0)
     C_leak = Param(0.0, "m3/(s Pa)", "cross-piston leakage coefficient", min=0.0)

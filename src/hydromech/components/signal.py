@@ -107,8 +107,9 @@ class LogSweep(LinearSweep):
     for 0 <= tau <= T; y = offset before and after.  f0 and f1 must differ.
 
     Parameters: amplitude, offset, f0, f1 [Hz] (> 0), T [s] (> 0), t0 [s].  Ports: y"""
-    f0 = Param(1.0, "Hz", "start frequency", min=0.0, min_inclusive=False)
-    f1 = Param(10.0, "Hz", "end frequency", min=0.0, min_inclusive=False)
+    # checked against each other when built (f0 != f1): not tunable in the FMU
+    f0 = Param(1.0, "Hz", "start frequency", min=0.0, min_inclusive=False, tunable=False)
+    f1 = Param(10.0, "Hz", "end frequency", min=0.0, min_inclusive=False, tunable=False)
 
     def __init__(self, name, **params):
         super().__init__(name, **params)
@@ -213,8 +214,9 @@ class Saturation(Component):
     """y = u clipped to [lower, upper] (two event indicators, u - upper and u - lower).
 
     Parameters: upper, lower [unit of u] (lower < upper).  Ports: u, y"""
-    upper = Param(1.0, "", "upper limit")
-    lower = Param(-1.0, "", "lower limit")
+    # checked against each other when built (lower < upper): not tunable in the FMU
+    upper = Param(1.0, "", "upper limit", tunable=False)
+    lower = Param(-1.0, "", "lower limit", tunable=False)
 
     def __init__(self, name, **params):
         super().__init__(name, **params)

@@ -228,7 +228,7 @@ class ModalStructure(Component):
             for r in range(1, self.n_modes + 1):
                 info = ParamInfo(sp.Symbol(f"{self.name}.zeta_{r}", real=True), common.value,
                                  "", f"modal damping ratio of mode {r}", 0.0, None,
-                                 owner=self.name, fit=common.fit)
+                                 owner=self.name, fit=common.fit, tunable=common.tunable)
                 value = self._zeta_values.get(r, common.value)
                 info.check(value)
                 info.value = float(value)

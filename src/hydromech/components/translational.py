@@ -418,8 +418,9 @@ class HardStop(Component):
     Variables: F [N] force of the stops on the flange
     Ports: flange
     """
-    s_min = Param(-0.1, "m", "lower stop position")
-    s_max = Param(0.1, "m", "upper stop position")
+    # checked against each other when built (s_min < s_max): not tunable in the FMU
+    s_min = Param(-0.1, "m", "lower stop position", tunable=False)
+    s_max = Param(0.1, "m", "upper stop position", tunable=False)
     K = Param(1e9, "N/m", "contact stiffness", min=0.0)
     D = Param(1e5, "N s/m", "contact damping", min=0.0)
 

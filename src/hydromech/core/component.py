@@ -40,7 +40,8 @@ class Component:
         for pname, decl in declared.items():
             info = ParamInfo(sp.Symbol(f"{name}.{pname}", real=True), decl.default, decl.unit,
                              decl.description, decl.min, decl.max, decl.min_inclusive,
-                             decl.max_inclusive, owner=name, fit=decl.fit)
+                             decl.max_inclusive, owner=name, fit=decl.fit,
+                             tunable=decl.tunable)
             value = params.get(pname, decl.default)
             info.check(value)
             info.value = float(value)

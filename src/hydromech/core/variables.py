@@ -88,6 +88,8 @@ class ParamInfo:
     #: the uncertainty the declaration states (see Param.fit): None (known), a factor range
     #: (lo, hi), or "offset" (a zero point uncertain by an absolute amount)
     fit: tuple[float, float] | str | None = None
+    #: whether the FMU may let it change during a simulation (see Param.tunable)
+    tunable: bool = True
 
     @property
     def name(self) -> str:
@@ -129,6 +131,12 @@ class Param:
     amount on the scale of the recorded channels of its unit, whatever its value.  None
     (default): the value is known (a geometry, a setting) or is the subject of a dedicated
     effect of the diagnosis.
+
+    tunable: False for a parameter the FMU must keep from initialization on (variability
+    "fixed"), because the component used its value when it was built (a check against other
+    parameters, such as a cylinder's stroke against its dead volume, which the FMU cannot
+    repeat); True (default): exported tunable, settable between communication steps, unless
+    the compiled model shows it to be structural (codegen.c_model.tunable_parameters).
     """
     default: float
     unit: str = ""
@@ -139,6 +147,7 @@ class Param:
     max_inclusive: bool = True
     name: str = field(default="", repr=False)
     fit: tuple[float, float] | str | None = None
+    tunable: bool = True
 
     def __post_init__(self):
         if self.fit == "offset":

@@ -65,3 +65,9 @@ int hm_jacobian(hm_ctx *ctx, double t, const double *r, const int *modes, double
         for (j = 0; j < 3; j++) J[i * 3 + j] = rows[i][j];
     return HM_OK;
 }
+
+double hm_next_time_event(const double *r, double t)
+{
+    (void)r; (void)t;
+    return INFINITY;   /* no time events */
+}

@@ -55,3 +55,9 @@ int hm_jacobian(hm_ctx *ctx, double t, const double *r, const int *modes, double
     J[9] = 0.0;                       J[10] = 1.0;                   J[11] = 0.0;
     return HM_OK;
 }
+
+double hm_next_time_event(const double *r, double t)
+{
+    (void)r; (void)t;
+    return INFINITY;   /* no time events */
+}

@@ -845,8 +845,12 @@ fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *eventInfo)
     eventInfo->terminateSimulation = fmi2False;
     eventInfo->nominalsOfContinuousStatesChanged = fmi2False;
     eventInfo->valuesOfContinuousStatesChanged = fmi2False;
-    eventInfo->nextEventTimeDefined = fmi2False;
-    eventInfo->nextEventTime = 0.0;
+    /* time events (a step's time, table breakpoints) from the current parameters */
+    {
+        double te = hm_next_time_event(inst->r, inst->time);
+        eventInfo->nextEventTimeDefined = isfinite(te) ? fmi2True : fmi2False;
+        eventInfo->nextEventTime = isfinite(te) ? te : 0.0;
+    }
     return fmi2OK;
 }
 

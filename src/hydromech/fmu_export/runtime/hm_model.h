@@ -72,6 +72,12 @@ int  hm_eval(hm_ctx *ctx, double t, double *r, const int *modes);
  * events. */
 void hm_event_indicators(hm_ctx *ctx, double t, const double *r, const int *modes, double *z);
 
+/* The earliest time event strictly after t (INFINITY when there is none), from the parameters
+ * in r[]: a time at which an event indicator depending on time and parameters only changes
+ * sign (a step's t0), or a breakpoint of a linear or hold table of time.  Pure.  Model Exchange
+ * announces it as nextEventTime; Co-Simulation steps to it exactly. */
+double hm_next_time_event(const double *r, double t);
+
 /* Analytic Jacobian at the current r[] (call after hm_eval), row-major, dense:
  * (hm_n_states + hm_n_outputs) rows = derivatives then outputs;
  * (hm_n_states + hm_n_inputs + 1) columns = states, inputs, then time.

@@ -470,13 +470,29 @@ int hm_solver_integrate(hm_instance *inst, double t_end)
 
     for (;;) {
         double remaining = t_end - t, h_natural, t1;
-        int last = 0;
+        double t_time_event = hm_next_time_event(inst->r, t);
+        int last = 0, at_time_event = 0;
 
         if (remaining <= H_FLOOR_REL * dmax(1.0, fabs(t_end))) break;   /* landed */
         if (steps >= MAX_STEPS) {
             snprintf(tmp, sizeof tmp, "more than %ld steps between t = %.17g s and %.17g s "
                      "(stuck at t = %.17g s with h = %g s)", MAX_STEPS, t_start, t_end, t, h);
             return fail_at(inst, t, tmp);
+        }
+        if (t_time_event <= t_end && t_time_event - t <= H_FLOOR_REL * dmax(1.0, fabs(t))) {
+            /* a time event within round-off of t (no step could land on it): switch the
+             * modes at it, the state unchanged */
+            t = t_time_event;
+            put_state(inst, s->y0);
+            if (update_modes(inst, t, &changed) != HM_OK) {
+                snprintf(tmp, sizeof tmp, "%s", inst->err);
+                return fail_at(inst, t, tmp);
+            }
+            if (changed) inst->stats.events++;
+            for (i = 0; i < nx; i++) s->f0[i] = inst->r[hm_ders[i]];
+            if (nz > 0) hm_event_indicators(&inst->ctx, t, inst->r, inst->modes, s->zlo);
+            need_jac = 1;
+            continue;
         }
         if (need_jac) {
             /* r[] is evaluated at (t, y0) here: after an accepted step or an event restart. */
@@ -485,6 +501,12 @@ int hm_solver_integrate(hm_instance *inst, double t_end)
         }
         h_natural = h;
         if (t + 1.01 * h >= t_end) { h = remaining; last = 1; }   /* land exactly on t_end */
+        /* ... or on a time event before it, known in advance (hm_next_time_event) */
+        if (t_time_event <= t_end && t + 1.01 * h >= t_time_event) {
+            h = t_time_event - t;
+            last = 0;
+            at_time_event = 1;
+        }
         if (h < H_FLOOR_REL * dmax(1.0, fabs(t))) {
             /* name a state even when no step was rejected (the steps then shrank while being
              * accepted, as they do towards a singularity): the one changing fastest */
@@ -504,7 +526,7 @@ int hm_solver_integrate(hm_instance *inst, double t_end)
                      "largest in state %s", h, err, state_name(worst));
             h *= dmax(FAC_SHRINK, SAFETY * inv_root4(err));
         } else {
-            t1 = last ? t_end : t + h;
+            t1 = last ? t_end : (at_time_event ? t_time_event : t + h);
             if (rhs(inst, t1, s->y1, s->f1) == HM_OK) {
                 double fac = dmin(FAC_GROW, dmax(FAC_SHRINK, SAFETY * inv_root4(dmax(err, 1e-10))));
                 double h_new = h * (rejects > 0 ? dmin(fac, 1.0) : fac);
@@ -515,6 +537,30 @@ int hm_solver_integrate(hm_instance *inst, double t_end)
                 steps++;
                 inst->stats.steps++;
                 rejects = 0;
+                if (at_time_event) {
+                    /* landed on the time event: the modes switch here, exactly */
+                    if (++events > MAX_EVENTS) {
+                        snprintf(tmp, sizeof tmp, "more than %ld events between t = %.17g s and "
+                                 "%.17g s (Zeno behaviour?)", MAX_EVENTS, t_start, t_end);
+                        return fail_at(inst, t, tmp);
+                    }
+                    if (update_modes(inst, t1, &changed) != HM_OK) {
+                        snprintf(tmp, sizeof tmp, "%s", inst->err);
+                        return fail_at(inst, t, tmp);
+                    }
+                    if (changed) inst->stats.events++;
+                    hm_log(inst, fmi2OK, HM_LOG_EVENTS, "time event at t = %.17g s", t1);
+                    t = t1;
+                    for (i = 0; i < nx; i++) {
+                        s->y0[i] = inst->r[hm_states[i]];
+                        s->f0[i] = inst->r[hm_ders[i]];
+                    }
+                    if (nz > 0) hm_event_indicators(&inst->ctx, t, inst->r, inst->modes, s->zlo);
+                    need_jac = 1;
+                    h = h_natural;          /* a time event says nothing about the step size */
+                    h_carry = h;
+                    continue;
+                }
                 if (nz > 0) hm_event_indicators(&inst->ctx, t1, inst->r, inst->modes, s->zhi);
                 if (nz > 0 && changed_any(inst, s->zhi)) {
                     if (++events > MAX_EVENTS) {
