@@ -357,3 +357,57 @@ def test_co_simulation_steps_exactly_to_time_events(export, instance):
     expected = _piecewise_first_order(np.array(times), EVENT_PIECES)
     assert np.max(np.abs(np.array(ys) - expected)) < 2e-5
 
+
+def driven_mass(name="driven"):
+    """A mass on a spring pushed by the input force F: m x'' = F - c x, x(0) = x'(0) = 0.
+    For F = a t: x = a / c (t - sin(w t) / w), w = sqrt(c / m)."""
+    s = System(name, "a mass on a spring, pushed by an input force")
+    m = s.add(tr.Mass("m", m=1.0))
+    k = s.add(tr.Spring("k", c=100.0))
+    fx = s.add(tr.Fixed("fx"))
+    f = s.add(tr.Force("f"))
+    s.connect(fx.flange, k.flange_a)
+    s.connect(k.flange_b, m.flange, f.flange)
+    s.connect(s.add_input("F", "N"), f.f)
+    s.add_output("x", m.s, unit="m")
+    return s
+
+
+def test_co_simulation_interpolates_inputs_with_their_derivatives(export, instance):
+    """canInterpolateInputs: with fmi2SetRealInputDerivatives a ramp input is a ramp inside
+    each communication step, not a staircase, so Co-Simulation on a coarse communication grid
+    (0.1 s, a period of the mass being 0.63 s) matches the closed form; held inputs lag by
+    half a step.  (fmpy 0.3's simulate_fmu(..., set_input_derivatives=True) sizes its
+    derivative buffer for exactly 9 inputs, so the master loop is written out here with
+    fmpy's low-level API.)"""
+    fmu = export(driven_mass())
+    md = read_model_description(str(fmu))
+    assert md.coSimulation.canInterpolateInputs
+    a, c, w, h = 50.0, 100.0, 10.0, 0.1
+    times = h * np.arange(11)
+
+    def run(with_derivatives):
+        fmi = instance(fmu, "CS")
+        fmi.fmu.setupExperiment(startTime=0.0, stopTime=1.0)
+        fmi.fmu.enterInitializationMode()
+        fmi.fmu.exitInitializationMode()
+        xs = [fmi.get("x")[0]]
+        for k in range(10):
+            fmi.set(F=a * times[k])
+            if with_derivatives:
+                fmi.fmu.setRealInputDerivatives([fmi.vr["F"]], [1], [a])
+            fmi.fmu.doStep(currentCommunicationPoint=times[k], communicationStepSize=h)
+            xs.append(fmi.get("x")[0])
+        return np.array(xs)
+
+    cs, held = run(True), run(False)
+    exact = a / c * (times - np.sin(w * times) / w)
+    err_cs = np.max(np.abs(cs - exact))
+    assert err_cs < 1e-6 * 0.5                  # 0.5 m: the largest x
+    assert np.max(np.abs(held - exact)) > 100 * err_cs      # what interpolation removes
+    # only inputs, only first order
+    fmi = instance(fmu, "CS")
+    with pytest.raises(FMICallException):
+        fmi.fmu.setRealInputDerivatives([fmi.vr["m.s"]], [1], [1.0])
+    with pytest.raises(FMICallException):
+        fmi.fmu.setRealInputDerivatives([fmi.vr["F"]], [2], [1.0])

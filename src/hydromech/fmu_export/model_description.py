@@ -228,7 +228,8 @@ def model_description_xml(info: ModelInfo, *, source_files: Sequence[str] = ()) 
     cs = ET.SubElement(root, "CoSimulation", {
         **common,
         "canHandleVariableCommunicationStepSize": "true",
-        "canInterpolateInputs": "false",
+        # inputs interpolated to first order with fmi2SetRealInputDerivatives (runtime/solver.c)
+        "canInterpolateInputs": "true",
         "maxOutputDerivativeOrder": "0",
         "canRunAsynchronuously": "false",   # sic, the standard's spelling
     })

@@ -984,14 +984,39 @@ fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component c, fmi2Real x_nominal
 fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                        const fmi2Integer order[], const fmi2Real value[])
 {
-    hm_instance *inst = enter(c, "fmi2SetRealInputDerivatives",
-                              HM_ST_INSTANTIATED | HM_ST_INIT | HM_ST_STEP_COMPLETE, FOR_CS);
-    (void)vr; (void)order; (void)value;
+    const char *fname = "fmi2SetRealInputDerivatives";
+    hm_instance *inst = enter(c, fname, HM_ST_INSTANTIATED | HM_ST_INIT | HM_ST_STEP_COMPLETE,
+                              FOR_CS);
+    size_t i;
+
     if (!inst) return fmi2Error;
     if (nvr == 0) return fmi2OK;
-    hm_log(inst, fmi2Error, HM_LOG_ERROR, "fmi2SetRealInputDerivatives: inputs are held constant "
-           "over a step (canInterpolateInputs=\"false\")");
-    return fmi2Error;
+    if (null_arg(inst, fname, "vr", vr) || null_arg(inst, fname, "order", order)
+        || null_arg(inst, fname, "value", value))
+        return fmi2Error;
+    /* Check everything first: either all derivatives are set or none. */
+    for (i = 0; i < nvr; i++) {
+        if (bad_vr(inst, fname, vr[i])) return fmi2Error;
+        if (index_of(hm_inputs, hm_n_inputs, (int)vr[i]) < 0) {
+            hm_log(inst, fmi2Error, HM_LOG_ERROR, "%s: %s (vr %u) is not an input", fname,
+                   var_name(vr[i]), vr[i]);
+            return fmi2Error;
+        }
+        if (order[i] != 1) {
+            hm_log(inst, fmi2Error, HM_LOG_ERROR, "%s: derivative of order %d for %s (vr %u); "
+                   "inputs are interpolated to first order only", fname, (int)order[i],
+                   var_name(vr[i]), vr[i]);
+            return fmi2Error;
+        }
+        if (!isfinite(value[i])) {
+            hm_log(inst, fmi2Error, HM_LOG_ERROR, "%s: derivative of %s (vr %u) is %g; values "
+                   "must be finite", fname, var_name(vr[i]), vr[i], value[i]);
+            return fmi2Error;
+        }
+    }
+    for (i = 0; i < nvr; i++)
+        inst->sol.du[index_of(hm_inputs, hm_n_inputs, (int)vr[i])] = value[i];
+    return fmi2OK;
 }
 
 fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,

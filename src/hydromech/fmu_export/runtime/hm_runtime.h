@@ -77,6 +77,12 @@ typedef struct {
     long   *flips;     /* per indicator: mode changes at Co-Simulation events since
                         * instantiation (hm_get_event_counts) */
     int    *mode_before;
+    /* Input interpolation (canInterpolateInputs): over a communication step from tc the
+     * inputs are u(t) = u0 + du (t - tc), u0 the values at tc, du the first derivatives set by
+     * fmi2SetRealInputDerivatives (zero until set; kept until set again; not part of an FMU
+     * state, like the importer's other calls), by input index. */
+    double *u0, *du;
+    double  tu;        /* tc of the step being integrated */
 } hm_solver;
 
 #define HM_MAGIC 0x484d4931u      /* "HMI1": catches pointers that are not (or no longer) ours */

@@ -165,6 +165,7 @@ void hm_instance_reset(hm_instance *inst)
     inst->stop_time_defined = 0;
     inst->dirty = 1;
     inst->sol.h = 0.0;
+    for (i = 0; i < hm_n_inputs; i++) inst->sol.du[i] = 0.0;   /* inputs held until told */
     memset(&inst->stats, 0, sizeof(hm_stats));
     inst->last_successful_time = 0.0;
     inst->err[0] = '\0';

@@ -143,7 +143,9 @@ int hm_solver_alloc(hm_instance *inst)
     s->zmid = (double *)calloc(nz, sizeof(double));
     s->flips = (long *)calloc(nz, sizeof(long));
     s->mode_before = (int *)calloc(nz, sizeof(int));
-    if (!s->y0 || !s->f0 || !s->y1 || !s->f1 || !s->k || !s->ytmp || !s->ftmp || !s->ft
+    s->u0 = (double *)calloc(hm_n_inputs > 0 ? (size_t)hm_n_inputs : 1, sizeof(double));
+    s->du = (double *)calloc(hm_n_inputs > 0 ? (size_t)hm_n_inputs : 1, sizeof(double));
+    if (!s->u0 || !s->du || !s->y0 || !s->f0 || !s->y1 || !s->f1 || !s->k || !s->ytmp || !s->ftmp || !s->ft
         || !s->sc || !s->E || !s->piv || !s->zlo || !s->zhi || !s->zmid || !s->flips
         || !s->mode_before)
         return HM_FAIL;
@@ -153,6 +155,7 @@ int hm_solver_alloc(hm_instance *inst)
 void hm_solver_free(hm_instance *inst)
 {
     hm_solver *s = &inst->sol;
+    free(s->u0); free(s->du);
     free(s->y0); free(s->f0); free(s->y1); free(s->f1); free(s->k);
     free(s->ytmp); free(s->ftmp); free(s->ft); free(s->sc); free(s->E); free(s->piv);
     free(s->zlo); free(s->zhi); free(s->zmid); free(s->flips); free(s->mode_before);
@@ -164,10 +167,21 @@ static const char *state_name(int i)
     return (vr >= 0 && vr < hm_n_reals && hm_names[vr]) ? hm_names[vr] : "?";
 }
 
-static void put_state(hm_instance *inst, const double *y)
+/* The inputs at time t of the current step, interpolated to first order from the values and
+ * derivatives at its start (hm_solver.u0, du; held when no derivative was set). */
+static void put_inputs(hm_instance *inst, double t)
+{
+    const hm_solver *s = &inst->sol;
+    int j;
+    for (j = 0; j < hm_n_inputs; j++) inst->r[hm_inputs[j]] = s->u0[j] + s->du[j] * (t - s->tu);
+}
+
+/* The state y and the inputs at time t into r[]. */
+static void put_state(hm_instance *inst, double t, const double *y)
 {
     int i;
     for (i = 0; i < hm_n_states; i++) inst->r[hm_states[i]] = y[i];
+    put_inputs(inst, t);
     inst->dirty = 1;
 }
 
@@ -178,7 +192,7 @@ static void put_state(hm_instance *inst, const double *y)
 static int rhs(hm_instance *inst, double t, const double *y, double *f)
 {
     int i;
-    put_state(inst, y);
+    put_state(inst, t, y);
     inst->ctx.msg[0] = '\0';
     inst->stats.evals++;
     if (hm_eval(&inst->ctx, t, inst->r, inst->modes) != HM_OK) {
@@ -212,6 +226,8 @@ static int jacobian(hm_instance *inst, double t)
             }
         }
         inst->sol.ft[i] = inst->jac[i * ncol + nx + hm_n_inputs];
+        /* interpolated inputs move with time too: d f/d t + d f/d u du */
+        for (j = 0; j < hm_n_inputs; j++) inst->sol.ft[i] += inst->jac[i * ncol + nx + j] * inst->sol.du[j];
         if (!isfinite(inst->sol.ft[i])) {
             hm_set_err(inst, "non-finite Jacobian entry d der(%s)/dt = %g at t = %.17g s",
                        state_name(i), inst->sol.ft[i], t);
@@ -331,7 +347,7 @@ static void interpolate(const hm_solver *s, int nx, double t0, double h, double 
 static int indicators_at(hm_instance *inst, double t0, double h, double t, double *z)
 {
     interpolate(&inst->sol, hm_n_states, t0, h, t, inst->sol.ytmp);
-    put_state(inst, inst->sol.ytmp);
+    put_state(inst, t, inst->sol.ytmp);
     if (hm_evaluate(inst, t, 0) != HM_OK) return HM_FAIL;
     hm_event_indicators(&inst->ctx, t, inst->r, inst->modes, z);
     return HM_OK;
@@ -423,7 +439,7 @@ static int fail_at(hm_instance *inst, double t, const char *why)
 {
     char msg[sizeof inst->err];
     snprintf(msg, sizeof msg, "%s", why);
-    put_state(inst, inst->sol.y0);
+    put_state(inst, t, inst->sol.y0);
     (void)hm_evaluate(inst, t, 0);
     inst->time = t;
     memcpy(inst->err, msg, sizeof msg);
@@ -441,6 +457,9 @@ int hm_solver_integrate(hm_instance *inst, double t_end)
     int rejects = 0, worst = 0, changed, need_jac = 1, i;
     char why[sizeof inst->err], tmp[sizeof inst->err];
 
+    /* The inputs as set for the communication point, the origin of their interpolation. */
+    s->tu = t;
+    for (i = 0; i < hm_n_inputs; i++) s->u0[i] = inst->r[hm_inputs[i]];
     /* The start point: inputs or tunable parameters may have changed since the last step, which
      * may flip indicators - an event at the communication point. */
     if (hm_evaluate(inst, t, 1) != HM_OK) return HM_FAIL;
@@ -450,6 +469,7 @@ int hm_solver_integrate(hm_instance *inst, double t_end)
         if (changed) inst->stats.events++;
     }
     if (nx == 0) {   /* nothing to integrate: the model is algebraic in time */
+        put_inputs(inst, t_end);
         if (hm_evaluate(inst, t_end, 1) != HM_OK) return HM_FAIL;
         if (update_modes(inst, t_end, &changed) != HM_OK) return HM_FAIL;
         if (changed) inst->stats.events++;
@@ -483,7 +503,7 @@ int hm_solver_integrate(hm_instance *inst, double t_end)
             /* a time event within round-off of t (no step could land on it): switch the
              * modes at it, the state unchanged */
             t = t_time_event;
-            put_state(inst, s->y0);
+            put_state(inst, t, s->y0);
             if (update_modes(inst, t, &changed) != HM_OK) {
                 snprintf(tmp, sizeof tmp, "%s", inst->err);
                 return fail_at(inst, t, tmp);
@@ -571,7 +591,7 @@ int hm_solver_integrate(hm_instance *inst, double t_end)
                     if (locate_event(inst, t, h, &t_event) != HM_OK)
                         return fail_at(inst, t, inst->err);
                     interpolate(s, nx, t, h, t_event, s->ytmp);
-                    put_state(inst, s->ytmp);
+                    put_state(inst, t_event, s->ytmp);
                     if (update_modes(inst, t_event, &changed) != HM_OK) {
                         snprintf(tmp, sizeof tmp, "%s", inst->err);
                         return fail_at(inst, t, tmp);
@@ -616,7 +636,7 @@ int hm_solver_integrate(hm_instance *inst, double t_end)
      * the next interval, where it would start below the floor. */
     if (steps > 0) s->h = h_carry;
     /* Leave r[] evaluated exactly at t_end (t may differ from it by round-off) and fully checked. */
-    put_state(inst, s->y0);
+    put_state(inst, t_end, s->y0);
     if (hm_evaluate(inst, t_end, 1) != HM_OK) {
         snprintf(tmp, sizeof tmp, "%s", inst->err);
         return fail_at(inst, t, tmp);
