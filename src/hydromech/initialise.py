@@ -25,9 +25,10 @@ def steady_state(fmu, start_values: dict | None = None, *, time: float = 0.0,
 
     path = os.fspath(fmu)
     md = read_model_description(path)
-    by_vr = {v.valueReference: v for v in md.modelVariables}
     by_name = {v.name: v for v in md.modelVariables}
-    der_vrs = [d.variable.valueReference for d in md.derivatives]
+    # by the variables ModelStructure names: aliases share their value references
+    ders = [d.variable for d in md.derivatives]
+    der_vrs = [d.valueReference for d in ders]
     states = [d.variable.derivative for d in md.derivatives]
     x_vrs = [s.valueReference for s in states]
     nominal = np.array([float(s.nominal) if s.nominal is not None else 1.0 for s in states])
@@ -62,7 +63,7 @@ def steady_state(fmu, start_values: dict | None = None, *, time: float = 0.0,
         f = derivatives(x)
         for _ in range(max_iter):
             if np.all(np.abs(f) <= tol * nominal):
-                return {by_vr[vr].name: float(v) for vr, v in zip(x_vrs, x)}
+                return {s.name: float(v) for s, v in zip(states, x)}
             J = np.column_stack([m.getDirectionalDerivative(der_vrs, [vr], [1.0])
                                  for vr in x_vrs])
             # scaled least squares: states of 1e7 Pa and 1e-3 m on one footing
@@ -80,7 +81,7 @@ def steady_state(fmu, start_values: dict | None = None, *, time: float = 0.0,
         worst = int(np.argmax(np.abs(f) / nominal))
         raise SimulationError(
             f"steady state of {os.path.basename(path)} not found after {max_iter} iterations: "
-            f"{by_vr[der_vrs[worst]].name} = {f[worst]:.3g} does not vanish "
+            f"{ders[worst].name} = {f[worst]:.3g} does not vanish "
             f"(state {states[worst].name} = {x[worst]:.6g})")
     except SimulationError:
         raise

@@ -6,6 +6,7 @@ modelDescription.xml (with fmpy, which also validates it) or by running it."""
 from __future__ import annotations
 
 import math
+from ctypes import c_double
 
 import numpy as np
 import pytest
@@ -191,6 +192,7 @@ def test_gains_and_set_points_are_tunable_and_honoured_between_co_simulation_ste
     # a tuned value outside its declared range is refused, the value kept
     with pytest.raises(FMICallException):
         fmi.set(**{"pid.T_f": -1.0})
+    assert fmi.get("pid.T_f") == [1e-3]
 
 
 def test_dependent_quantities_follow_a_tuned_parameter_in_model_exchange(export, instance):
@@ -205,13 +207,13 @@ def test_dependent_quantities_follow_a_tuned_parameter_in_model_exchange(export,
     m.exitInitializationMode()
     m.newDiscreteStates()
     m.enterContinuousTimeMode()
-    nx = 3
-    from ctypes import c_double
+    states = [d.variable.derivative.name for d in fmi.md.derivatives]
+    nx, i_p = len(states), states.index("vol.p")
     state = (c_double * nx)()
     m.getContinuousStates(state, nx)
     y = np.array(list(state))
-    assert y[0] == 0.0                      # vol.p, the first state
-    dt, t, ts, ps = 1e-4, 0.0, [0.0], [y[0]]
+    assert y[i_p] == 0.0
+    dt, t, ts, ps = 1e-4, 0.0, [0.0], [y[i_p]]
 
     def set_states(v):
         m.setContinuousStates((c_double * nx)(*v), nx)

@@ -69,6 +69,8 @@ def fmu_meta(fmu: Path) -> dict:
     n_reals = max(v.valueReference for v in md.modelVariables) + 1
     variables: list = [None] * n_reals          # by vr (a list: JSON keys would be strings)
     for v in md.modelVariables:
+        if variables[v.valueReference] is not None:
+            continue            # an alias: it shares the vr of the variable before it
         lo = float(v.min) if v.min is not None else -math.inf
         hi = float(v.max) if v.max is not None else math.inf
         variables[v.valueReference] = {

@@ -571,5 +571,7 @@ def _state_vector(states, md, state_vrs, current):
 
 
 def _state_names_of(md, vrs):
-    names = {v.valueReference: v.name for v in md.modelVariables}
+    names = {}
+    for v in md.modelVariables:          # an alias shares its variable's vr and comes after it
+        names.setdefault(v.valueReference, v.name)
     return [names[vr] for vr in vrs]
