@@ -195,6 +195,18 @@ def test_gains_and_set_points_are_tunable_and_honoured_between_co_simulation_ste
     assert fmi.get("pid.T_f") == [1e-3]
 
 
+def test_fmpy_drives_a_tunable_gain_from_its_input_signal(export):
+    """fmpy's simulate_fmu takes tunable parameters as (discrete) inputs: a column for K_p in
+    the input signal changes the gain at t = 0.3 of a Co-Simulation run."""
+    fmu = export(p_loop())
+    signal = np.array([(0.0, 5.0), (0.3, 5.0), (0.3, 20.0), (1.0, 20.0)],
+                      dtype=[("time", float), ("pid.K_p", float)])
+    res = simulate_fmu(str(fmu), fmi_type="CoSimulation", stop_time=1.0, output_interval=0.01,
+                       input=signal, output=["y"])
+    expected = _piecewise_first_order(res["time"], [(0.0, 5.0, 1.0), (0.3, 20.0, 1.0)])
+    assert np.max(np.abs(res["y"] - expected)) < 2e-5
+
+
 def test_dependent_quantities_follow_a_tuned_parameter_in_model_exchange(export, instance):
     """In Model Exchange a tunable parameter is set in event mode: the filling's supply
     pressure (a set-point) and its resistance, on which the time constant tau = R V / E

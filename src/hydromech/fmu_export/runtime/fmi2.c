@@ -390,8 +390,8 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
         kind = var_kind(vr[i]);
         if (!settable(kind, inst->state)) {
             hm_log(inst, fmi2Error, HM_LOG_ERROR, "fmi2SetReal: %s (vr %u) is %s and cannot be "
-                   "set in state %s", var_name(vr[i]), vr[i], kind_name(kind),
-                   state_name(inst->state));
+                   "set in state %s (to %.17g at t = %.17g s)", var_name(vr[i]), vr[i],
+                   kind_name(kind), state_name(inst->state), value[i], inst->time);
             return fmi2Error;
         }
         /* inf is no more a parameter, input or state than NaN: it only turns up later as a
