@@ -287,6 +287,9 @@ def test_structural_parameters_stay_fixed(export, instance):
     assert variability["stop.s_min"] == variability["stop.s_max"] == "fixed"
     for name in ("m1.m", "m2.m", "k.c", "stop.K", "stop.D", "solver.rtol"):
         assert variability[name] == "tunable", name
+    # the dummy derivative der(m1.v) (m1 follows m2 through the lever) is a local
+    # acceleration, whose nominal is not m1.v's (1e-2 m/s)
+    assert var["der(m1.v)"].derivative is None and var["der(m1.v)"].nominal is None
     # and the runtime holds to it: a fixed parameter is refused between steps
     fmi = instance(path, "CS")
     fmi.fmu.setupExperiment(startTime=0.0)

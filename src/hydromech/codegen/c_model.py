@@ -20,7 +20,7 @@ from sympy.simplify.cse_main import tree_cse
 from ..compiler.model import CompiledModel
 from ..core.errors import ModelError
 from ..core.functions import Table, TableDerivative, table_data
-from ..core.variables import ParamInfo, VarInfo, der, time
+from ..core.variables import ParamInfo, VarInfo, der, is_der, time
 from ..fmu_export.model_info import ModelInfo, ScalarVariable
 from .printer import ModelPrinter
 from .tables import table_c, tables_used
@@ -583,9 +583,12 @@ def tunable_parameters(model: CompiledModel) -> set[sp.Symbol]:
 
 def _nominal(info: VarInfo) -> float | None:
     """A declared nominal of a calculated variable (an output's ``add_output(..., nominal=)``,
-    a component variable's), or None for FMI's default 1.0, which need not be written."""
+    a component variable's), or None for FMI's default 1.0, which need not be written, and
+    for a derivative, whose metadata carries the nominal of its variable, not its own."""
     nom = info.nominal
-    return None if nom is None or float(nom) == 1.0 else float(nom)
+    if nom is None or float(nom) == 1.0 or is_der(info.symbol):
+        return None
+    return float(nom)
 
 
 def _model_info(model, lay, deps) -> ModelInfo:
