@@ -19,8 +19,8 @@ from sympy.simplify.cse_main import tree_cse
 
 from ..compiler.model import CompiledModel
 from ..core.errors import ModelError
-from ..core.functions import TableDerivative, table_data
-from ..core.variables import ParamInfo, VarInfo, der, time
+from ..core.functions import Table, TableDerivative, table_data
+from ..core.variables import ParamInfo, VarInfo, der, is_der, time
 from ..fmu_export.model_info import ModelInfo, ScalarVariable
 from .printer import ModelPrinter
 from .tables import table_c, tables_used
@@ -62,10 +62,13 @@ def fmi_name(name: str) -> str:
 
 @dataclass
 class Layout:
-    """Where every real lives in r[]."""
+    """Where every real lives in r[]; a positive alias (a = b) has no slot of its own but
+    b's: alias_of[a] = b, and vr[a] = vr[b] (FMI 2.0 alias variables share a value
+    reference, section 2.2.7)."""
     order: list[sp.Symbol] = field(default_factory=list)
     kind: dict[sp.Symbol, str] = field(default_factory=dict)
     vr: dict[sp.Symbol, int] = field(default_factory=dict)
+    alias_of: dict[sp.Symbol, sp.Symbol] = field(default_factory=dict)
 
     def add(self, sym, kind):
         if sym in self.vr:
@@ -91,9 +94,40 @@ def layout(model: CompiledModel) -> Layout:
     for b in model.blocks:
         for v in b.unknowns:
             lay.add(v, "local")
+    shared = positive_aliases(model, lay)
     for a in model.aliases:
-        lay.add(a, "local")
+        if a in shared:
+            lay.alias_of[a] = shared[a]
+            lay.vr[a] = lay.vr[shared[a]]
+            lay.kind[a] = "alias"
+        else:
+            lay.add(a, "local")
     return lay
+
+
+def positive_aliases(model: CompiledModel, lay: Layout) -> dict[sp.Symbol, sp.Symbol]:
+    """alias -> the variable whose value reference it shares: every alias a = b (b itself
+    resolved through such aliases) of a state, derivative, input, output or algebraic of the
+    same unit.  Not shared, as FMI 2.0 aliases need one variability and at most one settable
+    member: outputs (each keeps its own variable, listed in ModelStructure), aliases of a
+    parameter or of time, negated aliases (a = -b) and any other expression."""
+    out: dict[sp.Symbol, sp.Symbol] = {}
+
+    def unit(sym):
+        vi = model.var_info.get(sym)
+        return vi.unit if vi else ""
+
+    outputs = set(model.outputs)
+    for a, e in model.aliases.items():
+        if a in outputs or a in lay.vr or not isinstance(e, sp.Symbol):
+            continue
+        target = out.get(e, e)          # aliases are in dependency order: e resolved already
+        if target not in lay.vr or lay.kind[target] == "parameter":
+            continue
+        if (unit(a) or "") != (unit(target) or ""):
+            continue
+        out[a] = target
+    return out
 
 
 class _Emitter:
@@ -279,7 +313,7 @@ def generate(model: CompiledModel, jacobian: str = "auto") -> ModelInfo:
     if jacobian not in ("auto", "unrolled", "vector"):
         raise ValueError(f"jacobian must be 'auto', 'unrolled' or 'vector', not {jacobian!r}")
     lay = layout(model)
-    names = {s: f"r[{lay.vr[s]}]" for s in lay.order}
+    names = {s: f"r[{lay.vr[s]}]" for s in (*lay.order, *lay.alias_of)}
     names[time] = "t"
     for k in range(len(model.indicators)):
         names[sp.Symbol(f"__mode_{k}", real=True)] = f"((double)modes[{k}])"
@@ -314,7 +348,7 @@ def generate(model: CompiledModel, jacobian: str = "auto") -> ModelInfo:
                 _newton_block(em, b, lay, model, i)
                 eval_cuts.append(len(em.lines))
                 max_work = max(max_work, len(b.unknowns) ** 2 + 2 * len(b.unknowns))
-    em.assign([(names[a], e) for a, e in model.aliases.items()])
+    em.assign([(names[a], e) for a, e in model.aliases.items() if a not in lay.alias_of])
     limit = MAX_FUNCTION_CHARS if vector else None
     helpers, eval_body = _split_function(
         "hm_eval", "hm_ctx *ctx, double t, double *r, const int *modes", "ctx, t, r, modes",
@@ -325,6 +359,9 @@ def generate(model: CompiledModel, jacobian: str = "auto") -> ModelInfo:
     # ---- hm_event_indicators ------------------------------------------------------------
     em_z = emitter(names)
     em_z.assign([(f"z[{k}]", z) for k, z in enumerate(model.indicators)])
+
+    # ---- hm_next_time_event -------------------------------------------------------------
+    te_body = _time_events(model, emitter(names), table_nums)
 
     # ---- hm_jacobian: forward mode along the blocks ---------------------------------------
     if vector:
@@ -342,12 +379,64 @@ def generate(model: CompiledModel, jacobian: str = "auto") -> ModelInfo:
     info = _model_info(model, lay, deps)
     if vector:
         info.model_cflags = LARGE_MODEL_CFLAGS
-    src = _render(model, lay, info, eval_body, em_z.lines, jac_body, max_work, table_nums, helpers)
+    src = _render(model, lay, info, eval_body, em_z.lines, jac_body, max_work, table_nums, helpers,
+                  te_body)
     info.model_c = src
     digest = hashlib.sha1(src.encode()).hexdigest()
     info.guid = "{" + str(uuid.UUID(digest[:32])) + "}"
     info.model_c = src.replace("@GUID@", info.guid)
     return info
+
+
+def _time_events(model, em, tables) -> list[str]:
+    """The body of hm_next_time_event: the events whose time is known in advance, as
+    functions of the parameters (FMI 2.0 time events, nextEventTime): the zeros of event
+    indicators a t + c(p) (a Step's t0: t - t0), and the breakpoints of linear and hold tables
+    read at a t + b(p), a > 0 (TablePlayback: t - t0), where a value or a slope jumps.  Cosine
+    tables are smooth and give none."""
+    params = set(model.params) | {RTOL}
+    lines, seen = [], set()
+
+    def time_affine(x):
+        """(a, b) with x = a t + b, a a nonzero number and b of parameters only, or None."""
+        if time not in x.free_symbols or x.atoms(Table, TableDerivative) or x.has(sp.Piecewise):
+            return None
+        a = sp.diff(x, time)
+        if not a.is_number or a == 0:
+            return None
+        b = sp.expand(x - a * time)
+        return (a, b) if b.free_symbols <= params else None
+
+    for z in model.indicators:
+        ab = time_affine(sp.sympify(z))
+        if ab is None:
+            continue
+        a, b = ab
+        line = f"    te = {em.c(-b / a)}; if (te > t && te < best) best = te;"
+        if line not in seen:
+            seen.add(line)
+            lines.append(line)
+    exprs = [r for b in model.blocks for r in ([b.solution] if b.explicit else b.residuals)]
+    exprs += [*model.aliases.values(), *model.indicators]
+    uses = {}
+    for e in exprs:
+        for f in sorted(sp.sympify(e).atoms(Table), key=str):
+            uses.setdefault(str(f), f)
+    for f in uses.values():
+        k, x = int(f.args[0]), f.args[1]
+        xs, _, kind = table_data(k)
+        ab = time_affine(x)
+        if kind == "cosine" or len(xs) < 2 or ab is None or not ab[0] > 0 or k not in tables:
+            continue
+        a, b = ab
+        n = tables[k]
+        line = (f"    {{ const double b = {em.c(b)}; int i = hm_tseg_{n}({_c_double(float(a))} * t + b);"
+                f" for (; i < {len(xs)}; ++i) {{ te = (hm_tx_{n}[i] - b) / {_c_double(float(a))};"
+                " if (te > t) { if (te < best) best = te; break; } } }")
+        if line not in seen:
+            seen.add(line)
+            lines.append(line)
+    return lines
 
 
 def _jacobian(model, lay, names, levels, tables):
@@ -469,18 +558,54 @@ def _known(model, c):
     return model.states[c] if c < nx else model.inputs[c - nx]
 
 
+def tunable_parameters(model: CompiledModel) -> set[sp.Symbol]:
+    """The parameters exported tunable (FMI 2.0 variability="tunable": settable in Model
+    Exchange's event mode and between Co-Simulation steps).  The generated code keeps every
+    parameter symbolic and hm_eval evaluates all that depends on them (there are no
+    calculated parameters to refresh), the runtime re-evaluates and iterates the event modes at
+    the start of each step, so a parameter is tunable unless
+      - its declaration says not (Param(tunable=False): the component used its value when it
+        was built, e.g. to check it against another parameter),
+      - index reduction differentiated an equation it appears in (CompiledModel.
+        constraint_params: a lever ratio, a fixed position), where a jump would need an
+        impulsive change of the states the FMU does not make,
+      - or it appears in no equation of the compiled model (changing it would do nothing)."""
+    used = set()
+    for b in model.blocks:
+        for r in ([b.solution] if b.explicit else b.residuals):
+            used |= r.free_symbols
+    for e in (*model.aliases.values(), *model.indicators):
+        used |= sp.sympify(e).free_symbols
+    return {p for p, info in model.params.items()
+            if getattr(info, "tunable", True) and p in used
+            and p not in model.constraint_params}
+
+
+def _nominal(info: VarInfo) -> float | None:
+    """A declared nominal of a calculated variable (an output's ``add_output(..., nominal=)``,
+    a component variable's), or None for FMI's default 1.0, which need not be written, and
+    for a derivative, whose metadata carries the nominal of its variable, not its own."""
+    nom = info.nominal
+    if nom is None or float(nom) == 1.0 or is_der(info.symbol):
+        return None
+    return float(nom)
+
+
 def _model_info(model, lay, deps) -> ModelInfo:
     svars = []
+    tunable = tunable_parameters(model)
     state_vr = {x: lay.vr[x] for x in model.states}
     for sym in lay.order:
         kind = lay.kind[sym]
         if sym in model.params:
             p: ParamInfo = model.params[sym]
-            svars.append(ScalarVariable(sym.name, lay.vr[sym], "parameter", "fixed", "exact",
+            svars.append(ScalarVariable(sym.name, lay.vr[sym], "parameter",
+                                        "tunable" if sym in tunable else "fixed", "exact",
                                         p.value, p.unit, p.description, p.min, p.max))
             continue
         if sym is RTOL:
-            svars.append(ScalarVariable(sym.name, lay.vr[sym], "parameter", "fixed", "exact",
+            # read by the embedded solver at the start of every fmi2DoStep
+            svars.append(ScalarVariable(sym.name, lay.vr[sym], "parameter", "tunable", "exact",
                                         DEFAULT_RTOL, "", "relative tolerance of the embedded "
                                         "Co-Simulation solver", 1e-14, 1e-1))
             continue
@@ -498,14 +623,20 @@ def _model_info(model, lay, deps) -> ModelInfo:
                                 info.start, info.unit, info.description, nominal=info.nominal)
         elif kind == "output":
             sv = ScalarVariable(sym.name, lay.vr[sym], "output", "continuous", "calculated",
-                                None, info.unit, info.description)
+                                None, info.unit, info.description, nominal=_nominal(info))
         else:
             sv = ScalarVariable(sym.name, lay.vr[sym], "local", "continuous", "calculated",
-                                None, info.unit, info.description)
+                                None, info.unit, info.description, nominal=_nominal(info))
         if kind != "input":
             # a declared range (a chamber volume > 0, a pressure above vacuum) is checked by the
             # runtime at every accepted step: leaving it is a failed step, not a result
             sv.min, sv.max = info.min, info.max
+        svars.append(sv)
+    for a, target in lay.alias_of.items():
+        info = model.var_info.get(a) or VarInfo(a)
+        sv = ScalarVariable(a.name, lay.vr[a], "local", "continuous", "calculated", None,
+                            info.unit, info.description, nominal=_nominal(info), alias=True)
+        sv.min, sv.max = info.min, info.max
         svars.append(sv)
     for sv in svars:
         sv.name = fmi_name(sv.name)
@@ -556,7 +687,7 @@ def _split_function(name, params, args, lines, cuts, prologue=(), limit=None):
 
 
 def _render(model, lay, info, eval_body, z_body, jac_body, max_work, tables,
-            helpers=()) -> str:
+            helpers=(), te_body=()) -> str:
     nr = len(lay.order)
     params = [s for s in lay.order if lay.kind[s] == "parameter"]
     start = []
@@ -633,6 +764,13 @@ def _render(model, lay, info, eval_body, z_body, jac_body, max_work, tables,
         "{",
         "    (void)ctx; (void)t; (void)r; (void)modes; (void)z;",
         *z_body,
+        "}", "",
+        "double hm_next_time_event(const double *r, double t)",
+        "{",
+        "    double best = INFINITY, te;",
+        "    (void)r; (void)t; (void)te;",
+        *te_body,
+        "    return best;",
         "}", "",
         "int hm_jacobian(hm_ctx *ctx, double t, const double *r, const int *modes, double *J)",
         "{",

@@ -143,7 +143,9 @@ int hm_solver_alloc(hm_instance *inst)
     s->zmid = (double *)calloc(nz, sizeof(double));
     s->flips = (long *)calloc(nz, sizeof(long));
     s->mode_before = (int *)calloc(nz, sizeof(int));
-    if (!s->y0 || !s->f0 || !s->y1 || !s->f1 || !s->k || !s->ytmp || !s->ftmp || !s->ft
+    s->u0 = (double *)calloc(hm_n_inputs > 0 ? (size_t)hm_n_inputs : 1, sizeof(double));
+    s->du = (double *)calloc(hm_n_inputs > 0 ? (size_t)hm_n_inputs : 1, sizeof(double));
+    if (!s->u0 || !s->du || !s->y0 || !s->f0 || !s->y1 || !s->f1 || !s->k || !s->ytmp || !s->ftmp || !s->ft
         || !s->sc || !s->E || !s->piv || !s->zlo || !s->zhi || !s->zmid || !s->flips
         || !s->mode_before)
         return HM_FAIL;
@@ -153,6 +155,7 @@ int hm_solver_alloc(hm_instance *inst)
 void hm_solver_free(hm_instance *inst)
 {
     hm_solver *s = &inst->sol;
+    free(s->u0); free(s->du);
     free(s->y0); free(s->f0); free(s->y1); free(s->f1); free(s->k);
     free(s->ytmp); free(s->ftmp); free(s->ft); free(s->sc); free(s->E); free(s->piv);
     free(s->zlo); free(s->zhi); free(s->zmid); free(s->flips); free(s->mode_before);
@@ -164,10 +167,21 @@ static const char *state_name(int i)
     return (vr >= 0 && vr < hm_n_reals && hm_names[vr]) ? hm_names[vr] : "?";
 }
 
-static void put_state(hm_instance *inst, const double *y)
+/* The inputs at time t of the current step, interpolated to first order from the values and
+ * derivatives at its start (hm_solver.u0, du; held when no derivative was set). */
+static void put_inputs(hm_instance *inst, double t)
+{
+    const hm_solver *s = &inst->sol;
+    int j;
+    for (j = 0; j < hm_n_inputs; j++) inst->r[hm_inputs[j]] = s->u0[j] + s->du[j] * (t - s->tu);
+}
+
+/* The state y and the inputs at time t into r[]. */
+static void put_state(hm_instance *inst, double t, const double *y)
 {
     int i;
     for (i = 0; i < hm_n_states; i++) inst->r[hm_states[i]] = y[i];
+    put_inputs(inst, t);
     inst->dirty = 1;
 }
 
@@ -178,7 +192,7 @@ static void put_state(hm_instance *inst, const double *y)
 static int rhs(hm_instance *inst, double t, const double *y, double *f)
 {
     int i;
-    put_state(inst, y);
+    put_state(inst, t, y);
     inst->ctx.msg[0] = '\0';
     inst->stats.evals++;
     if (hm_eval(&inst->ctx, t, inst->r, inst->modes) != HM_OK) {
@@ -212,6 +226,8 @@ static int jacobian(hm_instance *inst, double t)
             }
         }
         inst->sol.ft[i] = inst->jac[i * ncol + nx + hm_n_inputs];
+        /* interpolated inputs move with time too: d f/d t + d f/d u du */
+        for (j = 0; j < hm_n_inputs; j++) inst->sol.ft[i] += inst->jac[i * ncol + nx + j] * inst->sol.du[j];
         if (!isfinite(inst->sol.ft[i])) {
             hm_set_err(inst, "non-finite Jacobian entry d der(%s)/dt = %g at t = %.17g s",
                        state_name(i), inst->sol.ft[i], t);
@@ -331,7 +347,7 @@ static void interpolate(const hm_solver *s, int nx, double t0, double h, double 
 static int indicators_at(hm_instance *inst, double t0, double h, double t, double *z)
 {
     interpolate(&inst->sol, hm_n_states, t0, h, t, inst->sol.ytmp);
-    put_state(inst, inst->sol.ytmp);
+    put_state(inst, t, inst->sol.ytmp);
     if (hm_evaluate(inst, t, 0) != HM_OK) return HM_FAIL;
     hm_event_indicators(&inst->ctx, t, inst->r, inst->modes, z);
     return HM_OK;
@@ -423,7 +439,7 @@ static int fail_at(hm_instance *inst, double t, const char *why)
 {
     char msg[sizeof inst->err];
     snprintf(msg, sizeof msg, "%s", why);
-    put_state(inst, inst->sol.y0);
+    put_state(inst, t, inst->sol.y0);
     (void)hm_evaluate(inst, t, 0);
     inst->time = t;
     memcpy(inst->err, msg, sizeof msg);
@@ -441,6 +457,9 @@ int hm_solver_integrate(hm_instance *inst, double t_end)
     int rejects = 0, worst = 0, changed, need_jac = 1, i;
     char why[sizeof inst->err], tmp[sizeof inst->err];
 
+    /* The inputs as set for the communication point, the origin of their interpolation. */
+    s->tu = t;
+    for (i = 0; i < hm_n_inputs; i++) s->u0[i] = inst->r[hm_inputs[i]];
     /* The start point: inputs or tunable parameters may have changed since the last step, which
      * may flip indicators - an event at the communication point. */
     if (hm_evaluate(inst, t, 1) != HM_OK) return HM_FAIL;
@@ -450,6 +469,7 @@ int hm_solver_integrate(hm_instance *inst, double t_end)
         if (changed) inst->stats.events++;
     }
     if (nx == 0) {   /* nothing to integrate: the model is algebraic in time */
+        put_inputs(inst, t_end);
         if (hm_evaluate(inst, t_end, 1) != HM_OK) return HM_FAIL;
         if (update_modes(inst, t_end, &changed) != HM_OK) return HM_FAIL;
         if (changed) inst->stats.events++;
@@ -470,13 +490,29 @@ int hm_solver_integrate(hm_instance *inst, double t_end)
 
     for (;;) {
         double remaining = t_end - t, h_natural, t1;
-        int last = 0;
+        double t_time_event = hm_next_time_event(inst->r, t);
+        int last = 0, at_time_event = 0;
 
         if (remaining <= H_FLOOR_REL * dmax(1.0, fabs(t_end))) break;   /* landed */
         if (steps >= MAX_STEPS) {
             snprintf(tmp, sizeof tmp, "more than %ld steps between t = %.17g s and %.17g s "
                      "(stuck at t = %.17g s with h = %g s)", MAX_STEPS, t_start, t_end, t, h);
             return fail_at(inst, t, tmp);
+        }
+        if (t_time_event <= t_end && t_time_event - t <= H_FLOOR_REL * dmax(1.0, fabs(t))) {
+            /* a time event within round-off of t (no step could land on it): switch the
+             * modes at it, the state unchanged */
+            t = t_time_event;
+            put_state(inst, t, s->y0);
+            if (update_modes(inst, t, &changed) != HM_OK) {
+                snprintf(tmp, sizeof tmp, "%s", inst->err);
+                return fail_at(inst, t, tmp);
+            }
+            if (changed) inst->stats.events++;
+            for (i = 0; i < nx; i++) s->f0[i] = inst->r[hm_ders[i]];
+            if (nz > 0) hm_event_indicators(&inst->ctx, t, inst->r, inst->modes, s->zlo);
+            need_jac = 1;
+            continue;
         }
         if (need_jac) {
             /* r[] is evaluated at (t, y0) here: after an accepted step or an event restart. */
@@ -485,6 +521,12 @@ int hm_solver_integrate(hm_instance *inst, double t_end)
         }
         h_natural = h;
         if (t + 1.01 * h >= t_end) { h = remaining; last = 1; }   /* land exactly on t_end */
+        /* ... or on a time event before it, known in advance (hm_next_time_event) */
+        if (t_time_event <= t_end && t + 1.01 * h >= t_time_event) {
+            h = t_time_event - t;
+            last = 0;
+            at_time_event = 1;
+        }
         if (h < H_FLOOR_REL * dmax(1.0, fabs(t))) {
             /* name a state even when no step was rejected (the steps then shrank while being
              * accepted, as they do towards a singularity): the one changing fastest */
@@ -504,7 +546,7 @@ int hm_solver_integrate(hm_instance *inst, double t_end)
                      "largest in state %s", h, err, state_name(worst));
             h *= dmax(FAC_SHRINK, SAFETY * inv_root4(err));
         } else {
-            t1 = last ? t_end : t + h;
+            t1 = last ? t_end : (at_time_event ? t_time_event : t + h);
             if (rhs(inst, t1, s->y1, s->f1) == HM_OK) {
                 double fac = dmin(FAC_GROW, dmax(FAC_SHRINK, SAFETY * inv_root4(dmax(err, 1e-10))));
                 double h_new = h * (rejects > 0 ? dmin(fac, 1.0) : fac);
@@ -515,6 +557,30 @@ int hm_solver_integrate(hm_instance *inst, double t_end)
                 steps++;
                 inst->stats.steps++;
                 rejects = 0;
+                if (at_time_event) {
+                    /* landed on the time event: the modes switch here, exactly */
+                    if (++events > MAX_EVENTS) {
+                        snprintf(tmp, sizeof tmp, "more than %ld events between t = %.17g s and "
+                                 "%.17g s (Zeno behaviour?)", MAX_EVENTS, t_start, t_end);
+                        return fail_at(inst, t, tmp);
+                    }
+                    if (update_modes(inst, t1, &changed) != HM_OK) {
+                        snprintf(tmp, sizeof tmp, "%s", inst->err);
+                        return fail_at(inst, t, tmp);
+                    }
+                    if (changed) inst->stats.events++;
+                    hm_log(inst, fmi2OK, HM_LOG_EVENTS, "time event at t = %.17g s", t1);
+                    t = t1;
+                    for (i = 0; i < nx; i++) {
+                        s->y0[i] = inst->r[hm_states[i]];
+                        s->f0[i] = inst->r[hm_ders[i]];
+                    }
+                    if (nz > 0) hm_event_indicators(&inst->ctx, t, inst->r, inst->modes, s->zlo);
+                    need_jac = 1;
+                    h = h_natural;          /* a time event says nothing about the step size */
+                    h_carry = h;
+                    continue;
+                }
                 if (nz > 0) hm_event_indicators(&inst->ctx, t1, inst->r, inst->modes, s->zhi);
                 if (nz > 0 && changed_any(inst, s->zhi)) {
                     if (++events > MAX_EVENTS) {
@@ -525,7 +591,7 @@ int hm_solver_integrate(hm_instance *inst, double t_end)
                     if (locate_event(inst, t, h, &t_event) != HM_OK)
                         return fail_at(inst, t, inst->err);
                     interpolate(s, nx, t, h, t_event, s->ytmp);
-                    put_state(inst, s->ytmp);
+                    put_state(inst, t_event, s->ytmp);
                     if (update_modes(inst, t_event, &changed) != HM_OK) {
                         snprintf(tmp, sizeof tmp, "%s", inst->err);
                         return fail_at(inst, t, tmp);
@@ -570,7 +636,7 @@ int hm_solver_integrate(hm_instance *inst, double t_end)
      * the next interval, where it would start below the floor. */
     if (steps > 0) s->h = h_carry;
     /* Leave r[] evaluated exactly at t_end (t may differ from it by round-off) and fully checked. */
-    put_state(inst, s->y0);
+    put_state(inst, t_end, s->y0);
     if (hm_evaluate(inst, t_end, 1) != HM_OK) {
         snprintf(tmp, sizeof tmp, "%s", inst->err);
         return fail_at(inst, t, tmp);
