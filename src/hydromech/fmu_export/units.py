@@ -55,7 +55,8 @@ _SYMBOLS: dict[str, BaseUnit] = {
     "Hz": _u(s=-1), "N": _N, "Pa": _N / _u(m=2), "bar": _u(1e5) * _N / _u(m=2),
     "J": _J, "W": _W, "V": _V, "C": _C, "Ohm": _V / _u(A=1), "F": _C / _V,
     "L": _u(1e-3, m=3), "l": _u(1e-3, m=3),
-    "deg": _u(math.pi / 180.0, rad=1), "rpm": _u(2.0 * math.pi / 60.0, rad=1, s=-1),
+    "deg": _u(math.pi / 180.0, rad=1), "rev": _u(2.0 * math.pi, rad=1),
+    "rpm": _u(2.0 * math.pi / 60.0, rad=1, s=-1),
 }
 _PREFIXES = {"p": 1e-12, "n": 1e-9, "u": 1e-6, "µ": 1e-6, "m": 1e-3, "c": 1e-2, "d": 1e-1,
              "k": 1e3, "M": 1e6, "G": 1e9}
