@@ -1,0 +1,189 @@
+"""Hydraulic lines and hoses with fluid inertia, compliance and friction (a lumped,
+segmented transmission line), in the conventions of ``hydraulic``.
+"""
+from __future__ import annotations
+
+import math
+
+from sympy import Eq, Piecewise, Rational, pi
+
+from ..core import Component, HydraulicPort, ModelError, Param
+from .hydraulic import P_ATM
+
+#: the ends of a Line: 'a' a flow path at the port (the port takes its pressure from outside),
+#: 'v' a volume at the port (the line gives the port its pressure); Modelica.Fluid's names
+END_LAYOUTS = ("a_v_b", "av_vb", "a_vb", "av_b")
+
+
+def effective_bulk_modulus(E_oil, d, wall, E_wall):
+    """Effective bulk modulus [Pa] of oil (E_oil [Pa]) in a thin-walled pipe of inner diameter
+    d [m], wall thickness ``wall`` [m] and wall Young's modulus E_wall [Pa] (Korteweg):
+    1 / E_eff = 1 / E_oil + d / (wall E_wall).  For hoses take E_eff from the hose maker's
+    volumetric expansion instead (typically 0.2e9 .. 0.8e9 Pa)."""
+    for name, v in (("E_oil", E_oil), ("d", d), ("wall", wall), ("E_wall", E_wall)):
+        if not v > 0:
+            raise ModelError(f"effective_bulk_modulus: {name} = {v!r} must be > 0")
+    return 1.0 / (1.0 / E_oil + d / (wall * E_wall))
+
+
+def friction_ratio(Re, Re_lam, Re_turb):
+    """Phi(Re) = f_D Re / 64 [-]: the wall friction as a multiple of the laminar
+    (Hagen-Poiseuille) one.  1 for Re <= Re_lam; Blasius' smooth-pipe law f_D = 0.3164 Re^-1/4,
+    Phi = 0.3164 Re^(3/4) / 64, for Re >= Re_turb; in between the cubic Hermite interpolation
+    matching both values and slopes, so the friction is C1 in the flow (Simscape's pipes blend
+    the same way).  Re must be >= 0 (a sympy expression or a number)."""
+    def turb(r):
+        return Rational(3164, 10000) * r ** Rational(3, 4) / 64
+    width = Re_turb - Re_lam
+    s = (Re - Re_lam) / width
+    phi_t = turb(Re_turb)
+    slope_t = Rational(3, 4) * phi_t / Re_turb * width
+    hermite = ((2 * s**3 - 3 * s**2 + 1) + (-2 * s**3 + 3 * s**2) * phi_t
+               + (s**3 - s**2) * slope_t)
+    return Piecewise((1, Re < Re_lam), (turb(Re), Re > Re_turb), (hermite, True))
+
+
+class Line(Component):
+    """Hydraulic line or hose of length L and inner diameter d, cut into n segments of length
+    h = L / n, each with the fluid's inertia, the compliance of oil and wall, and wall friction
+    (a lumped transmission line on a staggered grid: pressures in volumes, flows in paths).
+
+    Volume node k with volume V_k, flow path j of length l_j, A = pi d^2 / 4:
+
+        p_k' = E_eff / V_k (q_in - q_out)                                       [Pa/s]
+        rho l_j / A q_j' = p_left - p_right - dp_f(q_j, l_j)                      [Pa]
+        dp_f = R_lam q Phi(Re),  R_lam = 128 rho nu l / (pi d^4),  Re = 4 |q| / (pi d nu)
+
+    Phi (``friction_ratio``) is 1 in laminar flow (Hagen-Poiseuille), Blasius' smooth-pipe law
+    f_D = 0.3164 Re^-1/4 in turbulent flow above Re_turb, and a C1 cubic blend between Re_lam
+    and Re_turb; friction='laminar' keeps Phi = 1 throughout (a linear line, no events).  The
+    wave speed is c = sqrt(E_eff / rho); the wall's compliance enters through E_eff (see
+    ``effective_bulk_modulus``).  Friction is the steady-flow one (no frequency-dependent
+    friction): the damping of fast transients is underestimated.
+
+    ends (constructor argument) places the lumps at the ports, Modelica.Fluid's layouts:
+        'a_v_b' (default): half-length flow paths at both ports, n volumes of h between: both
+            ports take their pressure from outside (connect pressure sources, volumes,
+            cylinder chambers, accumulators)                    n volumes, n + 1 flow paths
+        'av_vb': half volumes (h / 2) at both ports, the ports have the line's pressure
+            (connect orifices, valves, pumps)                    n + 1 volumes, n flow paths
+        'a_vb': flow path at port_a, half volume at port_b        n volumes, n flow paths
+        'av_b': half volume at port_a, flow path at port_b        n volumes, n flow paths
+    An unconnected port is a closed end.  With these layouts the discrete wave equation's
+    eigenfrequencies converge to the continuous ones as 1 - (pi f h / c)^2 / 6 ... (second
+    order in h): the quarter-wave c / (4 L) of a line closed at one end, the half-wave c / (2 L)
+    of one closed or open at both ends.
+
+    Parameters:
+        L [m]            length (> 0)
+        d [m]            inner diameter (> 0)
+        E_eff [Pa]       effective bulk modulus of oil and wall (> 0)
+        rho [kg/m3]      fluid density (> 0)
+        nu [m2/s]        kinematic viscosity (> 0)
+        Re_lam, Re_turb [-]  ends of the laminar-turbulent transition (0 < Re_lam < Re_turb)
+    Constructor: n (segments, >= 1), ends, friction ('blasius' or 'laminar'), p0 [Pa] and q0
+        [m3/s] start pressure and flow of every lump
+    Variables: p1 .. p<m> [Pa] volume pressures from port_a to port_b, q1 .. q<k> [m3/s]
+        path flows (positive towards port_b)
+    Ports: port_a, port_b
+    """
+    L = Param(2.0, "m", "length", min=0.0, min_inclusive=False)
+    d = Param(0.012, "m", "inner diameter", min=0.0, min_inclusive=False)
+    E_eff = Param(1.295e9, "Pa", "effective bulk modulus of oil and wall", min=0.0,
+                  min_inclusive=False, fit=(0.2, 2.0))
+    rho = Param(855.6, "kg/m3", "fluid density", min=0.0, min_inclusive=False)
+    nu = Param(21.36e-6, "m2/s", "kinematic viscosity", min=0.0, min_inclusive=False,
+               fit=(0.3, 3.0))
+    Re_lam = Param(2000.0, "", "Reynolds number where the laminar law ends", min=0.0,
+                   min_inclusive=False)
+    Re_turb = Param(4000.0, "", "Reynolds number where the turbulent law begins", min=0.0,
+                    min_inclusive=False)
+
+    def __init__(self, name, n=4, ends="a_v_b", friction="blasius", p0=0.0, q0=0.0, **params):
+        if not (isinstance(n, int) and n >= 1):
+            raise ModelError(f"line '{name}': n = {n!r} segments must be an integer >= 1")
+        if ends not in END_LAYOUTS:
+            raise ModelError(f"line '{name}': ends {ends!r} must be one of {END_LAYOUTS}")
+        if friction not in ("blasius", "laminar"):
+            raise ModelError(f"line '{name}': friction {friction!r} must be 'blasius' or "
+                             "'laminar'")
+        self.n, self.ends, self.friction = n, ends, friction
+        self._start = (float(p0), float(q0))
+        super().__init__(name, **params)
+        if self.params["Re_turb"].value <= self.params["Re_lam"].value:
+            raise ModelError(f"line '{name}': Re_turb = {self.params['Re_turb'].value:g} must "
+                             f"exceed Re_lam = {self.params['Re_lam'].value:g}")
+
+    def layout(self):
+        """The lumps from port_a to port_b: [('V' or 'F', fraction of h), ...]."""
+        n = self.n
+        a_flow, b_flow = self.ends.startswith("a_"), self.ends.endswith("_b")
+        out = [("F", 0.5 if b_flow else 1.0)] if a_flow else [("V", 0.5)]
+        for _ in range(n - 1):
+            out += [("V", 1.0), ("F", 1.0)] if out[-1][0] == "F" else [("F", 1.0), ("V", 1.0)]
+        # the last segment's end at port_b
+        if out[-1][0] == "F":
+            out += [("V", 1.0), ("F", 0.5)] if b_flow else [("V", 0.5)]
+        else:
+            out += [("F", 1.0)] if b_flow else [("F", 1.0), ("V", 0.5)]
+        return out
+
+    def wave_speed(self) -> float:
+        """c = sqrt(E_eff / rho) [m/s] from the parameter values."""
+        return math.sqrt(self.params["E_eff"].value / self.params["rho"].value)
+
+    def setup(self):
+        self.port_a = self.add_port(HydraulicPort, "port_a")
+        self.port_b = self.add_port(HydraulicPort, "port_b")
+        p0, q0 = self._start
+        self.lumps = self.layout()
+        self.p, self.q = [], []
+        for kind, _ in self.lumps:
+            if kind == "V":
+                self.p.append(self.variable(f"p{len(self.p) + 1}", "Pa", "pressure in volume "
+                                            f"{len(self.p) + 1}", start=p0, nominal=1e7,
+                                            state_select="prefer", min=-P_ATM))
+            else:
+                self.q.append(self.variable(f"q{len(self.q) + 1}", "m3/s", "flow in path "
+                                            f"{len(self.q) + 1} towards port_b", start=q0,
+                                            nominal=1e-4, state_select="prefer"))
+
+    def friction_drop(self, q, length):
+        """dp_f [Pa] of the docstring over a path of ``length`` [m] at the flow q [m3/s]."""
+        R_lam = 128 * self.rho * self.nu * length / (pi * self.d**4)
+        if self.friction == "laminar":
+            return R_lam * q
+        Re = 4 * abs(q) / (pi * self.d * self.nu)
+        return R_lam * q * friction_ratio(Re, self.Re_lam, self.Re_turb)
+
+    def equations(self):
+        h = self.L / self.n
+        area = pi * self.d**2 / 4
+        eqs = []
+        # pressure on each side of every lump, flow through it
+        ip = iq = 0
+        lumps = self.lumps
+        for i, (kind, frac) in enumerate(lumps):
+            if kind == "V":
+                p = self.p[ip]
+                q_in = self.q[iq - 1] if i > 0 else self.port_a.q
+                q_out = self.q[iq] if i < len(lumps) - 1 else -self.port_b.q
+                eqs.append(Eq(self.der(p), self.E_eff / (frac * h * area) * (q_in - q_out)))
+                if i == 0:
+                    eqs.append(Eq(self.port_a.p, p))
+                if i == len(lumps) - 1:
+                    eqs.append(Eq(self.port_b.p, p))
+                ip += 1
+            else:
+                q = self.q[iq]
+                p_left = self.p[ip - 1] if i > 0 else self.port_a.p
+                p_right = self.p[ip] if i < len(lumps) - 1 else self.port_b.p
+                length = frac * h
+                eqs.append(Eq(self.rho * length / area * self.der(q),
+                              p_left - p_right - self.friction_drop(q, length)))
+                if i == 0:
+                    eqs.append(Eq(self.port_a.q, q))
+                if i == len(lumps) - 1:
+                    eqs.append(Eq(self.port_b.q, -q))
+                iq += 1
+        return eqs
