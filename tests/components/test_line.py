@@ -15,18 +15,18 @@ RHO, NU, E = 855.6, 21.36e-6, 1.295e9
 C = np.sqrt(E / RHO)
 
 
-@pytest.mark.parametrize("ends, volumes, paths", [("a_v_b", 5, 6), ("av_vb", 6, 5),
-                                                  ("a_vb", 5, 5), ("av_b", 5, 5)])
-def test_layouts_hold_the_whole_length_and_volume_of_the_line(ends, volumes, paths):
+@pytest.mark.parametrize("ends, volumes, paths, length", [("a_v_b", 5, 6, 5.0),
+                                                          ("av_vb", 5, 4, 4.0),
+                                                          ("a_vb", 5, 5, 4.5),
+                                                          ("av_b", 5, 5, 4.5)])
+def test_layouts_hold_the_whole_volume_of_the_line(ends, volumes, paths, length):
     line = ln.Line("line", n=5, ends=ends)
     kinds = [k for k, _ in line.lumps]
     assert kinds.count("V") == volumes and kinds.count("F") == paths
     assert all(a != b for a, b in zip(kinds, kinds[1:]))         # volumes and paths alternate
-    # the lumps cover the line; a volume at an 'a' port lies in the port's pressure
-    length = sum(f for k, f in line.lumps if k == "F")
-    volume = sum(f for k, f in line.lumps if k == "V")
-    assert length == pytest.approx(5.0)
-    assert volume == pytest.approx({"a_v_b": 5.0, "av_vb": 5.0}.get(ends, 4.5))
+    # n cells of volume h A; paths join the cell centres, and an 'a' port to its cell's centre
+    assert sum(f for k, f in line.lumps if k == "V") == pytest.approx(5.0)
+    assert sum(f for k, f in line.lumps if k == "F") == pytest.approx(length)
 
 
 def friction_drop(line, q, length):
@@ -158,6 +158,8 @@ def test_line_closed_at_both_ends_resonates_at_the_half_wave_c_over_2_L():
 def test_line_rejects_bad_segment_counts_layouts_and_transition():
     with pytest.raises(ModelError, match="n = 0 segments"):
         ln.Line("line", n=0)
+    with pytest.raises(ModelError, match="'av_vb' needs n >= 2"):
+        ln.Line("line", n=1, ends="av_vb")
     with pytest.raises(ModelError, match="ends 'ab'"):
         ln.Line("line", ends="ab")
     with pytest.raises(ModelError, match="Re_turb = 1000 must exceed Re_lam = 2000"):

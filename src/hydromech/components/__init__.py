@@ -1,4 +1,6 @@
-"""Component library: hydraulic, translational, rotational, structure and signal components."""
-from . import hydraulic, rotational, signal, structure, translational
+"""Component library: hydraulic (with power_unit and line), translational, rotational,
+structure and signal components."""
+from . import hydraulic, line, power_unit, rotational, signal, structure, translational
 
-__all__ = ["hydraulic", "rotational", "signal", "structure", "translational"]
+__all__ = ["hydraulic", "line", "power_unit", "rotational", "signal", "structure",
+           "translational"]

@@ -51,8 +51,12 @@ class Line(Component):
     Volume node k with volume V_k, flow path j of length l_j, A = pi d^2 / 4:
 
         p_k' = E_eff / V_k (q_in - q_out)                                       [Pa/s]
-        rho l_j / A q_j' = p_left - p_right - dp_f(q_j, l_j)                      [Pa]
-        dp_f = R_lam q Phi(Re),  R_lam = 128 rho nu l / (pi d^4),  Re = 4 |q| / (pi d nu)
+        rho l_j / A q_j' = p_left - p_right - dp_f(q_j, l_j L / sum(l))             [Pa]
+        dp_f(q, l) = R_lam q Phi(Re),  R_lam = 128 rho nu l / (pi d^4),  Re = 4 |q| / (pi d nu)
+
+    (the friction of the whole length L is shared over the flow paths in proportion to their
+    lengths, so the steady drop from port to port is that of the line, Hagen-Poiseuille or
+    Blasius over L, in every layout).
 
     Phi (``friction_ratio``) is 1 in laminar flow (Hagen-Poiseuille), Blasius' smooth-pipe law
     f_D = 0.3164 Re^-1/4 in turbulent flow above Re_turb, and a C1 cubic blend between Re_lam
@@ -61,18 +65,21 @@ class Line(Component):
     ``effective_bulk_modulus``).  Friction is the steady-flow one (no frequency-dependent
     friction): the damping of fast transients is underestimated.
 
-    ends (constructor argument) places the lumps at the ports, Modelica.Fluid's layouts:
-        'a_v_b' (default): half-length flow paths at both ports, n volumes of h between: both
-            ports take their pressure from outside (connect pressure sources, volumes,
-            cylinder chambers, accumulators)                    n volumes, n + 1 flow paths
-        'av_vb': half volumes (h / 2) at both ports, the ports have the line's pressure
-            (connect orifices, valves, pumps)                    n + 1 volumes, n flow paths
-        'a_vb': flow path at port_a, half volume at port_b        n volumes, n flow paths
-        'av_b': half volume at port_a, flow path at port_b        n volumes, n flow paths
-    An unconnected port is a closed end.  With these layouts the discrete wave equation's
-    eigenfrequencies converge to the continuous ones as 1 - (pi f h / c)^2 / 6 ... (second
-    order in h): the quarter-wave c / (4 L) of a line closed at one end, the half-wave c / (2 L)
-    of one closed or open at both ends.
+    ends (constructor argument) places the lumps at the ports, Modelica.Fluid's layouts: every
+    layout holds n volumes of h A (the whole volume L A), flow paths of length h between
+    them, and at an 'a' end a flow path of h / 2 from the port to the first volume's centre:
+        'a_v_b' (default): flow paths at both ports: both ports take their pressure from
+            outside (connect pressure sources, volumes, cylinder chambers, accumulators)
+                                                                 n volumes, n + 1 flow paths
+        'av_vb': volumes at both ports, the ports have the line's pressure (connect orifices,
+            valves, pumps)                                       n volumes, n - 1 flow paths
+        'a_vb': flow path at port_a, volume at port_b             n volumes, n flow paths
+        'av_b': volume at port_a, flow path at port_b             n volumes, n flow paths
+    At a 'v' end the port flow is the flux through the line's end face (a finite-volume cell
+    boundary), so a closed end (an unconnected port) or a valve there keeps the discrete wave
+    equation second-order accurate: its eigenfrequencies approach the continuous ones as
+    1 - (pi f h / c)^2 / 6 (the quarter-wave c / (4 L) of a line closed at one end and fed
+    from a pressure at the other, the half-wave c / (2 L) of one closed at both ends).
 
     Parameters:
         L [m]            length (> 0)
@@ -104,6 +111,9 @@ class Line(Component):
             raise ModelError(f"line '{name}': n = {n!r} segments must be an integer >= 1")
         if ends not in END_LAYOUTS:
             raise ModelError(f"line '{name}': ends {ends!r} must be one of {END_LAYOUTS}")
+        if ends == "av_vb" and n < 2:
+            raise ModelError(f"line '{name}': ends 'av_vb' needs n >= 2 segments (one volume "
+                             "alone has no flow path, so neither inertia nor friction)")
         if friction not in ("blasius", "laminar"):
             raise ModelError(f"line '{name}': friction {friction!r} must be 'blasius' or "
                              "'laminar'")
@@ -115,17 +125,15 @@ class Line(Component):
                              f"exceed Re_lam = {self.params['Re_lam'].value:g}")
 
     def layout(self):
-        """The lumps from port_a to port_b: [('V' or 'F', fraction of h), ...]."""
-        n = self.n
-        a_flow, b_flow = self.ends.startswith("a_"), self.ends.endswith("_b")
-        out = [("F", 0.5 if b_flow else 1.0)] if a_flow else [("V", 0.5)]
-        for _ in range(n - 1):
-            out += [("V", 1.0), ("F", 1.0)] if out[-1][0] == "F" else [("F", 1.0), ("V", 1.0)]
-        # the last segment's end at port_b
-        if out[-1][0] == "F":
-            out += [("V", 1.0), ("F", 0.5)] if b_flow else [("V", 0.5)]
-        else:
-            out += [("F", 1.0)] if b_flow else [("F", 1.0), ("V", 0.5)]
+        """The lumps from port_a to port_b: [('V' or 'F', length as a fraction of h), ...]:
+        n volumes of h, flow paths of h between them and of h / 2 at an 'a' end."""
+        out = [("F", 0.5)] if self.ends.startswith("a_") else []
+        for k in range(self.n):
+            out.append(("V", 1.0))
+            if k < self.n - 1:
+                out.append(("F", 1.0))
+        if self.ends.endswith("_b"):
+            out.append(("F", 0.5))
         return out
 
     def wave_speed(self) -> float:
@@ -159,6 +167,8 @@ class Line(Component):
     def equations(self):
         h = self.L / self.n
         area = pi * self.d**2 / 4
+        # the friction of the whole length L, shared over the flow paths by their lengths
+        share = self.n / sum(f for k, f in self.lumps if k == "F")
         eqs = []
         # pressure on each side of every lump, flow through it
         ip = iq = 0
@@ -180,7 +190,7 @@ class Line(Component):
                 p_right = self.p[ip] if i < len(lumps) - 1 else self.port_b.p
                 length = frac * h
                 eqs.append(Eq(self.rho * length / area * self.der(q),
-                              p_left - p_right - self.friction_drop(q, length)))
+                              p_left - p_right - self.friction_drop(q, share * length)))
                 if i == 0:
                     eqs.append(Eq(self.port_a.q, q))
                 if i == len(lumps) - 1:
