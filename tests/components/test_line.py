@@ -15,18 +15,20 @@ RHO, NU, E = 855.6, 21.36e-6, 1.295e9
 C = np.sqrt(E / RHO)
 
 
-@pytest.mark.parametrize("ends, volumes, paths, length", [("a_v_b", 5, 6, 5.0),
-                                                          ("av_vb", 5, 4, 4.0),
-                                                          ("a_vb", 5, 5, 4.5),
-                                                          ("av_b", 5, 5, 4.5)])
-def test_layouts_hold_the_whole_volume_of_the_line(ends, volumes, paths, length):
-    line = ln.Line("line", n=5, ends=ends)
+@pytest.mark.parametrize("ends, volumes, paths, h", [("a_v_b", 5, 6, 1 / 5), ("av_vb", 6, 5, 1 / 5),
+                                                     ("a_vb", 6, 6, 1 / 5.5),
+                                                     ("av_b", 6, 6, 1 / 5.5)])
+def test_layouts_hold_the_whole_volume_and_length_of_the_line(ends, volumes, paths, h):
+    line = ln.Line("line", n=5, ends=ends, L=2.0)
     kinds = [k for k, _ in line.lumps]
     assert kinds.count("V") == volumes and kinds.count("F") == paths
     assert all(a != b for a, b in zip(kinds, kinds[1:]))         # volumes and paths alternate
-    # n cells of volume h A; paths join the cell centres, and an 'a' port to its cell's centre
-    assert sum(f for k, f in line.lumps if k == "V") == pytest.approx(5.0)
-    assert sum(f for k, f in line.lumps if k == "F") == pytest.approx(length)
+    # an 'a' end starts on a half path, a 'v' end on a half volume
+    assert line.lumps[0] == (("F" if ends.startswith("a_") else "V"), 0.5)
+    assert line.lumps[-1] == (("F" if ends.endswith("_b") else "V"), 0.5)
+    assert float(line.spacing()) == pytest.approx(h)
+    assert sum(f for k, f in line.lumps if k == "V") * h == pytest.approx(1.0)
+    assert sum(f for k, f in line.lumps if k == "F") * h == pytest.approx(1.0)
 
 
 def friction_drop(line, q, length):
@@ -128,7 +130,7 @@ def first_mode(system):
     return f[0]
 
 
-@pytest.mark.parametrize("n", [2, 8])
+@pytest.mark.parametrize("n", [1, 4])
 def test_closed_end_line_resonates_at_the_quarter_wave_c_over_4_L(n):
     L = 2.0
     s = System("closed_line")
@@ -137,29 +139,31 @@ def test_closed_end_line_resonates_at_the_quarter_wave_c_over_4_L(n):
     s.connect(src.port, line.port_a)          # port_b left unconnected: the closed end
     s.add_output("p_end", line.port_b.p, unit="Pa")
     f1 = first_mode(s)
-    # the staggered lumps: f_n = 2 n c / (2 pi L) sin(pi / (4 n)), second order in 1/n
-    assert f1 == pytest.approx(2 * n * C / (2 * np.pi * L) * np.sin(np.pi / (4 * n)), rel=1e-6)
-    if n >= 8:
+    # the discrete wave equation on the staggered grid, h = L / (n + 1/2):
+    # f_h = c / (pi h) sin(pi h / (4 L)), second order in h
+    h = L / (n + 0.5)
+    assert f1 == pytest.approx(C / (np.pi * h) * np.sin(np.pi * h / (4 * L)), rel=1e-6)
+    if n >= 4:
         assert f1 == pytest.approx(C / (4 * L), rel=0.02)
     else:
-        assert abs(f1 / (C / (4 * L)) - 1) > 0.02         # 2 segments are not enough
+        assert abs(f1 / (C / (4 * L)) - 1) > 0.02         # one segment is not enough
 
 
 def test_line_closed_at_both_ends_resonates_at_the_half_wave_c_over_2_L():
-    L, n = 3.0, 8
+    L, n = 3.0, 6
     s = System("closed_closed")
     line = s.add(ln.Line("line", n=n, ends="av_vb", L=L, d=0.016, p0=50e5,
                          friction="laminar"))
     s.add_output("p_a", line.port_a.p, unit="Pa")
     f1 = first_mode(s)
+    h = L / n
+    assert f1 == pytest.approx(C / (np.pi * h) * np.sin(np.pi * h / (2 * L)), rel=1e-6)
     assert f1 == pytest.approx(C / (2 * L), rel=0.02)
 
 
 def test_line_rejects_bad_segment_counts_layouts_and_transition():
     with pytest.raises(ModelError, match="n = 0 segments"):
         ln.Line("line", n=0)
-    with pytest.raises(ModelError, match="'av_vb' needs n >= 2"):
-        ln.Line("line", n=1, ends="av_vb")
     with pytest.raises(ModelError, match="ends 'ab'"):
         ln.Line("line", ends="ab")
     with pytest.raises(ModelError, match="Re_turb = 1000 must exceed Re_lam = 2000"):

@@ -44,19 +44,15 @@ def friction_ratio(Re, Re_lam, Re_turb):
 
 
 class Line(Component):
-    """Hydraulic line or hose of length L and inner diameter d, cut into n segments of length
-    h = L / n, each with the fluid's inertia, the compliance of oil and wall, and wall friction
-    (a lumped transmission line on a staggered grid: pressures in volumes, flows in paths).
+    """Hydraulic line or hose of length L and inner diameter d, lumped on a staggered grid of
+    spacing h: pressures in volumes, flows in paths, with the fluid's inertia, the compliance
+    of oil and wall, and wall friction (a segmented transmission line).
 
     Volume node k with volume V_k, flow path j of length l_j, A = pi d^2 / 4:
 
         p_k' = E_eff / V_k (q_in - q_out)                                       [Pa/s]
-        rho l_j / A q_j' = p_left - p_right - dp_f(q_j, l_j L / sum(l))             [Pa]
+        rho l_j / A q_j' = p_left - p_right - dp_f(q_j, l_j)                      [Pa]
         dp_f(q, l) = R_lam q Phi(Re),  R_lam = 128 rho nu l / (pi d^4),  Re = 4 |q| / (pi d nu)
-
-    (the friction of the whole length L is shared over the flow paths in proportion to their
-    lengths, so the steady drop from port to port is that of the line, Hagen-Poiseuille or
-    Blasius over L, in every layout).
 
     Phi (``friction_ratio``) is 1 in laminar flow (Hagen-Poiseuille), Blasius' smooth-pipe law
     f_D = 0.3164 Re^-1/4 in turbulent flow above Re_turb, and a C1 cubic blend between Re_lam
@@ -65,21 +61,21 @@ class Line(Component):
     ``effective_bulk_modulus``).  Friction is the steady-flow one (no frequency-dependent
     friction): the damping of fast transients is underestimated.
 
-    ends (constructor argument) places the lumps at the ports, Modelica.Fluid's layouts: every
-    layout holds n volumes of h A (the whole volume L A), flow paths of length h between
-    them, and at an 'a' end a flow path of h / 2 from the port to the first volume's centre:
-        'a_v_b' (default): flow paths at both ports: both ports take their pressure from
-            outside (connect pressure sources, volumes, cylinder chambers, accumulators)
-                                                                 n volumes, n + 1 flow paths
-        'av_vb': volumes at both ports, the ports have the line's pressure (connect orifices,
-            valves, pumps)                                       n volumes, n - 1 flow paths
-        'a_vb': flow path at port_a, volume at port_b             n volumes, n flow paths
-        'av_b': volume at port_a, flow path at port_b             n volumes, n flow paths
-    At a 'v' end the port flow is the flux through the line's end face (a finite-volume cell
-    boundary), so a closed end (an unconnected port) or a valve there keeps the discrete wave
-    equation second-order accurate: its eigenfrequencies approach the continuous ones as
-    1 - (pi f h / c)^2 / 6 (the quarter-wave c / (4 L) of a line closed at one end and fed
-    from a pressure at the other, the half-wave c / (2 L) of one closed at both ends).
+    ends (constructor argument) sets what each port is, in Modelica.Fluid's names:
+        'a' end: a flow path of h / 2 from the port to the first volume; the port takes its
+            pressure from outside (connect a pressure source, volume, cylinder chamber,
+            accumulator);
+        'v' end: a volume of h / 2 at the port; the port has the line's pressure (connect an
+            orifice, valve, pump, or leave it unconnected: a closed end).
+    Every layout holds the whole volume L A and the whole length L of flow paths (so the
+    steady drop port to port is Hagen-Poiseuille or Blasius over L), with n full volumes
+    ('a_v_b', h = L / n: n volumes, n + 1 paths), n full paths ('av_vb', h = L / n: n + 1
+    volumes, n paths) or n full volumes and paths ('a_vb', 'av_b', h = L / (n + 1/2): n + 1
+    volumes, n + 1 paths).  Each port sits exactly on a cell face ('a') or a node ('v'), so the
+    discrete wave equation is second-order accurate whatever is connected: its
+    eigenfrequencies approach the continuous ones as f_h = c / (pi h) sin(pi f h / c)
+    (the quarter-wave c / (4 L) of a line closed at one end and fed from a pressure at the
+    other, the half-wave c / (2 L) of one closed or open at both ends).
 
     Parameters:
         L [m]            length (> 0)
@@ -88,8 +84,9 @@ class Line(Component):
         rho [kg/m3]      fluid density (> 0)
         nu [m2/s]        kinematic viscosity (> 0)
         Re_lam, Re_turb [-]  ends of the laminar-turbulent transition (0 < Re_lam < Re_turb)
-    Constructor: n (segments, >= 1), ends, friction ('blasius' or 'laminar'), p0 [Pa] and q0
-        [m3/s] start pressure and flow of every lump
+    Constructor: n (segments, >= 1), ends ('a_v_b' default, 'av_vb', 'a_vb', 'av_b'),
+        friction ('blasius' or 'laminar'), p0 [Pa] and q0 [m3/s] start pressure and flow
+        of every lump
     Variables: p1 .. p<m> [Pa] volume pressures from port_a to port_b, q1 .. q<k> [m3/s]
         path flows (positive towards port_b)
     Ports: port_a, port_b
@@ -111,9 +108,6 @@ class Line(Component):
             raise ModelError(f"line '{name}': n = {n!r} segments must be an integer >= 1")
         if ends not in END_LAYOUTS:
             raise ModelError(f"line '{name}': ends {ends!r} must be one of {END_LAYOUTS}")
-        if ends == "av_vb" and n < 2:
-            raise ModelError(f"line '{name}': ends 'av_vb' needs n >= 2 segments (one volume "
-                             "alone has no flow path, so neither inertia nor friction)")
         if friction not in ("blasius", "laminar"):
             raise ModelError(f"line '{name}': friction {friction!r} must be 'blasius' or "
                              "'laminar'")
@@ -125,16 +119,19 @@ class Line(Component):
                              f"exceed Re_lam = {self.params['Re_lam'].value:g}")
 
     def layout(self):
-        """The lumps from port_a to port_b: [('V' or 'F', length as a fraction of h), ...]:
-        n volumes of h, flow paths of h between them and of h / 2 at an 'a' end."""
-        out = [("F", 0.5)] if self.ends.startswith("a_") else []
-        for k in range(self.n):
-            out.append(("V", 1.0))
-            if k < self.n - 1:
-                out.append(("F", 1.0))
-        if self.ends.endswith("_b"):
-            out.append(("F", 0.5))
+        """The lumps from port_a to port_b: [('V' or 'F', size as a fraction of h), ...]."""
+        a_flow, b_flow = self.ends.startswith("a_"), self.ends.endswith("_b")
+        out = [("F", 0.5)] if a_flow else [("V", 0.5)]
+        full = self.n if a_flow == b_flow else self.n + 1
+        while len(out) < 2 * full - (0 if a_flow == b_flow else 1):
+            out.append(("V", 1.0) if out[-1][0] == "F" else ("F", 1.0))
+        out.append(("F", 0.5) if b_flow else ("V", 0.5))
         return out
+
+    def spacing(self):
+        """h / L: 1 / n for 'a_v_b' and 'av_vb', 1 / (n + 1/2) for 'a_vb' and 'av_b'."""
+        symmetric = self.ends in ("a_v_b", "av_vb")
+        return Rational(1, self.n) if symmetric else Rational(2, 2 * self.n + 1)
 
     def wave_speed(self) -> float:
         """c = sqrt(E_eff / rho) [m/s] from the parameter values."""
@@ -165,10 +162,8 @@ class Line(Component):
         return R_lam * q * friction_ratio(Re, self.Re_lam, self.Re_turb)
 
     def equations(self):
-        h = self.L / self.n
+        h = self.L * self.spacing()
         area = pi * self.d**2 / 4
-        # the friction of the whole length L, shared over the flow paths by their lengths
-        share = self.n / sum(f for k, f in self.lumps if k == "F")
         eqs = []
         # pressure on each side of every lump, flow through it
         ip = iq = 0
@@ -190,7 +185,7 @@ class Line(Component):
                 p_right = self.p[ip] if i < len(lumps) - 1 else self.port_b.p
                 length = frac * h
                 eqs.append(Eq(self.rho * length / area * self.der(q),
-                              p_left - p_right - self.friction_drop(q, share * length)))
+                              p_left - p_right - self.friction_drop(q, length)))
                 if i == 0:
                     eqs.append(Eq(self.port_a.q, q))
                 if i == len(lumps) - 1:
