@@ -7,9 +7,9 @@ PressureDrop (filter)} -> Line -> servo valve port_P.
 
 Causality to keep in mind when connecting (it decides whether a node needs a compliance):
 the Accumulator fixes its port pressure from its fluid volume (a pressure state, like a
-Volume), so connect it to flow-type components (Pump, ReliefValve, CheckValve, orifices, the
-flow end of a Line), not directly to another pressure-defining one (a Volume, a cylinder
-chamber, a PressureSource).  Pump, ReliefValve, CheckValve and PressureDrop compute flows from
+Volume), so connect it to flow-type components (Pump, ReliefValve, CheckValve, orifices, a
+Line's 'a' end), not directly to another pressure-defining one (a Volume, a cylinder
+chamber, a PressureSource, a Line's 'v' end).  Pump, ReliefValve, CheckValve and PressureDrop compute flows from
 the pressures at their ports.
 """
 from __future__ import annotations
@@ -206,7 +206,7 @@ class Accumulator(Component):
     V_g [(P_0 / P_2)^(1/n) - (P_0 / P_1)^(1/n)], P_0 = p_pre + p_atm.
 
     The port pressure is a function of the state V_f: connect the accumulator to flow-type
-    components (pump, valves, orifices, the flow end of a Line), not directly to a Volume.
+    components (pump, valves, orifices, a Line's 'a' end), not directly to a Volume.
 
     Parameters:
         V_g [m3]          gas volume at precharge (accumulator size, > 0)
