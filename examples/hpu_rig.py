@@ -62,7 +62,7 @@ def pump_flow(p=None, h=HPU):
     return ideal - (1 - h["pump_eta_v"]) * ideal * p / 210e5
 
 
-def hose_diameter(p, L=None):
+def hose_diameter(L=None):
     """Bore [m] of a valve-cylinder hose of length L that holds the line volume V_l."""
     return np.sqrt(4 * 7.42e-5 / (np.pi * (L or HPU["hose_L"])))
 
@@ -116,7 +116,7 @@ def build_hpu_rig(params="updated", *, hoses=True, supply=True, segments=6, hpu=
         s.add_output("p_pump", pump.port_b.p, unit="Pa", nominal=1e7,
                      description="pump outlet pressure")
     if hoses:
-        d = hose_diameter(p, h["hose_L"])
+        d = hose_diameter(h["hose_L"])
         for side in "AB":
             hose = ln.Line(f"hose_{side}", n=segments, ends="av_b", L=h["hose_L"], d=d,
                            E_eff=h["E_hose"], rho=p["rho"], p0=P_s / 2)

@@ -177,3 +177,29 @@ def test_effective_bulk_modulus_of_a_steel_pipe_is_korteweg():
     E_eff = ln.effective_bulk_modulus(1.295e9, 0.012, 0.0015, 210e9)
     assert E_eff == pytest.approx(1 / (1 / 1.295e9 + 0.012 / (0.0015 * 210e9)), rel=1e-12)
     assert 1.2e9 < E_eff < 1.295e9
+
+
+def test_supply_line_to_a_servo_valve_sags_by_the_line_drop_of_the_valve_flow(export):
+    """PressureSource -> Line(ends='a_vb') -> servo valve port_P, the valve fully open with A
+    joined to B: the valve's port P sees the supply minus the Hagen-Poiseuille drop of the
+    flow it passes (the supply-sag set-up of a rig's pressure line)."""
+    P_s, L, d = 210e5, 6.0, 0.01
+    s = System("supply_line")
+    src, tank = s.add(hy.PressureSource("src", p=P_s)), s.add(hy.Tank("tank"))
+    line = s.add(ln.Line("line", n=4, ends="a_vb", L=L, d=d, p0=P_s))
+    valve = s.add(hy.ServoValve4Way("valve", x_v0=1.0))
+    u = s.add(sg.Constant("u", k=1.0))
+    s.connect(src.port, line.port_a)
+    s.connect(line.port_b, valve.port_P)
+    s.connect(valve.port_A, valve.port_B)
+    s.connect(valve.port_T, tank.port)
+    s.connect(u.y, valve.u)
+    s.add_output("p_P", valve.port_P.p, unit="Pa", nominal=1e7)
+    s.add_output("q_P", valve.port_P.q, unit="m3/s", nominal=1e-4)
+    # the oil column's waves die out with 2 rho L/A / R_lam = 0.28 s: steady after 4 s
+    res = hydromech.simulate(export(s), stop_time=4.0, output=["p_P", "q_P"],
+                             output_interval=1e-3, tolerance=1e-9)
+    q, p_P = res["q_P"][-1], res["p_P"][-1]
+    assert 4 * q / (np.pi * d * NU) < 2000                     # laminar in the line
+    assert P_s - p_P == pytest.approx(128 * RHO * NU * L * q / (np.pi * d**4), rel=1e-4)
+    assert P_s - p_P > 1e5                                    # a sag worth measuring

@@ -67,6 +67,8 @@ class Line(Component):
             accumulator);
         'v' end: a volume of h / 2 at the port; the port has the line's pressure (connect an
             orifice, valve, pump, or leave it unconnected: a closed end).
+    A supply line from a PressureSource (or an Accumulator) to a servo valve's port_P is
+    ends='a_vb'; a hose from a servo valve's port_A to a cylinder chamber is ends='av_b'.
     Every layout holds the whole volume L A and the whole length L of flow paths (so the
     steady drop port to port is Hagen-Poiseuille or Blasius over L), with n full volumes
     ('a_v_b', h = L / n: n volumes, n + 1 paths), n full paths ('av_vb', h = L / n: n + 1

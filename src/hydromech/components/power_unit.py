@@ -9,8 +9,8 @@ Causality to keep in mind when connecting (it decides whether a node needs a com
 the Accumulator fixes its port pressure from its fluid volume (a pressure state, like a
 Volume), so connect it to flow-type components (Pump, ReliefValve, CheckValve, orifices, a
 Line's 'a' end), not directly to another pressure-defining one (a Volume, a cylinder
-chamber, a PressureSource, a Line's 'v' end).  Pump, ReliefValve, CheckValve and PressureDrop compute flows from
-the pressures at their ports.
+chamber, a PressureSource, a Line's 'v' end).  Pump, ReliefValve, CheckValve and
+PressureDrop compute flows from the pressures at their ports.
 """
 from __future__ import annotations
 
@@ -47,8 +47,8 @@ class Pump(Component):
         p_nom [Pa]      nominal pressure rise of the efficiency rating (> 0)
     Variables: q [m3/s] delivered flow, dp [Pa] pressure rise, w_shaft [rad/s] speed, T [N m]
         shaft torque
-    Ports: port_a (suction, from the tank), port_b (pressure outlet); w (signal input, rad/s)
-        or shaft (rotational flange)
+    Ports: port_a (suction, from the tank), port_b (pressure outlet); w (signal input, rad/s;
+        the attribute ``w_in``) or shaft (rotational flange)
     """
     D = Param(10e-6, "m3/rev", "displacement per revolution", min=0.0, min_inclusive=False)
     eta_v = Param(1.0, "", "volumetric efficiency at the nominal point", min=0.0, max=1.0,
