@@ -33,7 +33,10 @@ class Pump(Component):
 
     so at the nominal point (w_nom, p_nom) the delivered flow is eta_v D w_nom / (2 pi); the
     leakage grows linearly with the pressure rise (laminar internal leakage) and a stopped pump
-    (w = 0) lets k_leak dp flow back.  eta_v = 1 makes it an ideal flow source.
+    (w = 0) lets k_leak dp flow back.  eta_v = 1 makes it an ideal flow source.  The outlet
+    needs a pressure-defining part (a Volume for the outlet passage, an Accumulator, a Line's
+    'v' end): a pump dead-ended on a CheckValve alone is a stiff algebraic loop whose
+    initialisation may not converge.
 
     drive (constructor argument): 'signal' (default) - the speed is the signal input ``w``
     [rad/s]; 'flange' - the shaft is the rotational flange ``shaft`` (speed d(shaft.phi)/dt, the
