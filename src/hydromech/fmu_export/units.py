@@ -1,5 +1,9 @@
 """Unit strings -> FMI 2.0 BaseUnit (exponents of kg, m, s, A, K, mol, cd, rad and a factor).
 
+The one unit table of hydromech: the FMU exporter writes modelDescription units from it, and
+recordings (hydromech.diagnose.recording) convert channels to SI and check their dimension
+against the model variable with it.
+
 Accepted syntax, as hydromech writes units: unit symbols with an optional SI prefix and an
 optional integer exponent (``m3``, ``s-1``, ``m^2``), multiplied by spaces, ``*`` or ``.``
 (``N s``, ``N.m``), divided by ``/`` with products binding tighter (``N s/m`` = N s per m,
@@ -55,6 +59,7 @@ _SYMBOLS: dict[str, BaseUnit] = {
     "Hz": _u(s=-1), "N": _N, "Pa": _N / _u(m=2), "bar": _u(1e5) * _N / _u(m=2),
     "J": _J, "W": _W, "V": _V, "C": _C, "Ohm": _V / _u(A=1), "F": _C / _V,
     "L": _u(1e-3, m=3), "l": _u(1e-3, m=3),
+    "psi": _u(6894.757293168361) * _N / _u(m=2),    # pound-force per square inch
     "deg": _u(math.pi / 180.0, rad=1), "rpm": _u(2.0 * math.pi / 60.0, rad=1, s=-1),
 }
 _PREFIXES = {"p": 1e-12, "n": 1e-9, "u": 1e-6, "µ": 1e-6, "m": 1e-3, "c": 1e-2, "d": 1e-1,
@@ -154,3 +159,24 @@ def parse_unit(unit: str, variable: str = "?") -> BaseUnit:
 def is_dimensionless_spelling(unit: str | None) -> bool:
     """'' / None / '1' / '-': dimensionless, written without a unit attribute."""
     return unit is None or unit.strip() in ("", "1", "-")
+
+
+def si_factor(unit: str | None, variable: str = "?") -> BaseUnit:
+    """The BaseUnit of a unit string, dimensionless spellings ('', '1', '-') included:
+    value_in_SI = result.factor * value_in_unit.  Raises ValueError like parse_unit."""
+    return ONE if is_dimensionless_spelling(unit) else parse_unit(unit, variable)
+
+
+def same_dimension(a: BaseUnit, b: BaseUnit) -> bool:
+    """True when a and b measure the same quantity (equal exponents; factors may differ)."""
+    return a.exponents == b.exponents
+
+
+def dimension_text(u: BaseUnit) -> str:
+    """The SI dimension of u as a product of base units, e.g. 'kg m-1 s-2'; '1' when none."""
+    return " ".join(f"{n}{e if e != 1 else ''}" for n, e in u.as_dict().items()) or "1"
+
+
+def known_symbols() -> list[str]:
+    """The unit symbols parse_unit knows (each may take an SI prefix if it is a metric unit)."""
+    return list(_SYMBOLS)
