@@ -5,7 +5,12 @@
     sys = System("msd"); ...
     fmu = sys.export_fmu("msd.fmu")
     res = hydromech.simulate(fmu, stop_time=2.0, output=["m.s"])
+
+Library messages go to the ``hydromech`` logger (``logging.getLogger("hydromech")``), silent
+unless the application configures logging (the command line's -v/-q do).
 """
+import logging as _logging
+
 from .core import (BuildError, Component, HydromechError, ModelError, Param, SimulationError,
                    System, der, time)
 from .simulation import simulate
@@ -16,4 +21,6 @@ from . import study  # noqa: E402,F401  (hydromech.study.run, grid, sample, tune
 __all__ = ["System", "Component", "Param", "der", "time", "simulate", "steady_state", "diagnose",
            "HydromechError",
            "ModelError", "BuildError", "SimulationError"]
-__version__ = "0.1.0"
+__version__ = "0.1.0"          # the one version: pyproject.toml reads it from here
+
+_logging.getLogger("hydromech").addHandler(_logging.NullHandler())
