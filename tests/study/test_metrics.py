@@ -40,3 +40,35 @@ def test_near_crossings_marks_the_samples_around_each_zero_crossing():
     crossings = np.array([1, 2]) - 0.1 / np.pi
     expected = np.any(np.abs(t[:, None] - crossings) <= 0.05, axis=1)
     assert np.array_equal(mask, expected)
+
+
+def _signals():
+    """Load histories [N]: a random walk, the same quantised to 5 N steps as an ADC records it
+    (plateaus), and a noisy sine with a drifting mean."""
+    rng = np.random.default_rng(16)
+    walk = np.cumsum(rng.standard_normal(2000)) * 50.0
+    t = np.linspace(0.0, 5.0, 3001)
+    sine = 800.0 * np.sin(2 * np.pi * 3 * t) + 100.0 * t + 40.0 * rng.standard_normal(t.size)
+    return {"walk": walk, "quantised": 5.0 * np.round(walk / 5.0), "sine": sine}
+
+
+@pytest.mark.parametrize("name", ["walk", "quantised", "sine"])
+def test_rainflow_agrees_with_the_rainflow_package(name):
+    """Cycle counts per range against the rainflow package (ASTM E1049-85 too, written
+    independently); it counts the residue's halves with other means, so the counts are compared
+    per range, and count_cycles above thresholds."""
+    rainflow = pytest.importorskip("rainflow")
+    x = _signals()[name]
+    ours = {}
+    for r, _, n in study.rainflow(x):
+        key = round(float(r), 6)
+        ours[key] = ours.get(key, 0.0) + n
+    theirs = {}
+    for r, n in rainflow.count_cycles(x):
+        key = round(float(r), 6)
+        theirs[key] = theirs.get(key, 0.0) + n
+    assert ours == pytest.approx(theirs)
+    assert sum(ours.values()) > 100
+    for threshold in np.quantile(list(theirs), [0.0, 0.5, 0.9]):
+        expected = sum(n for r, n in rainflow.count_cycles(x) if r > threshold)
+        assert study.count_cycles(x, threshold) == pytest.approx(expected)

@@ -166,6 +166,24 @@ class LinearModel:
         from scipy.signal import StateSpace
         return StateSpace(self.A, self.B, self.C, self.D)
 
+    def to_control(self):
+        """The model as a python-control StateSpace (continuous time; ``pip install control``)
+        with the states, inputs and outputs named as here; time in s, frequencies of its
+        methods in rad/s (python-control's convention, not Hz)."""
+        try:
+            import control
+        except ImportError:
+            raise ImportError("LinearModel.to_control needs the package 'control' (python-"
+                              "control): pip install control") from None
+        names = dict(states=[str(n) for n in self.state_names],
+                     inputs=[str(n) for n in self.input_names],
+                     outputs=[str(n) for n in self.output_names])
+        if not self.state_names:            # a static gain: no states
+            names.pop("states")
+            return control.ss([], np.zeros((0, self.D.shape[1])),
+                              np.zeros((self.D.shape[0], 0)), self.D, dt=0, **names)
+        return control.ss(self.A, self.B, self.C, self.D, dt=0, **names)
+
     def __str__(self):
         return (f"LinearModel: {len(self.state_names)} states, inputs "
                 f"{self.input_names}, outputs {self.output_names}")
