@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 import subprocess
 import sys
 
@@ -90,6 +89,22 @@ def test_simulate_writes_the_step_response_of_the_lag(files, capsys):
     tau = t / T
     exact = K * (1 - np.exp(-tau) * (1 + tau + tau ** 2 / 2))
     np.testing.assert_allclose(y, exact, atol=2e-4 * K)
+
+
+def test_a_time_stamp_given_twice_in_the_input_is_a_step(files, capsys):
+    """Four breakpoints (fewer than a recording needs): u steps from 0 to 1 at 0.05 s, so y is
+    zero until then and the lag's step response after."""
+    drive = files["dir"] / "late_step.csv"
+    drive.write_text("time,u\n0,0\n0.05,0\n0.05,1\n0.2,1\n")
+    out = files["dir"] / "late_step_out.csv"
+    code, _, err = run(["simulate", files["fmu"], "--input", drive, "--stop", 0.1,
+                        "--interval", 1e-3, "--out", out], capsys)
+    assert code == 0, err
+    t, y = np.loadtxt(out, delimiter=",", skiprows=1).T
+    tau = np.clip(t - 0.05, 0.0, None) / T
+    np.testing.assert_allclose(y, K * (1 - np.exp(-tau) * (1 + tau + tau ** 2 / 2)),
+                               atol=2e-4 * K)
+    assert np.all(y[t < 0.05 - 1e-9] == 0.0)
 
 
 def test_linearise_prints_the_margins_of_the_closed_form(files, capsys):
@@ -182,6 +197,16 @@ def test_an_input_channel_the_model_lacks_or_of_another_unit_is_named(files, cap
     failed(code, err, files["step"], "'u'", "'bar'", "'V'")
     code, _, err = run(["linearise", files["fmu"], "--outputs", "nope"], capsys)
     failed(code, err, "nope", "outputs are y")
+
+
+def test_diagnose_refuses_a_recorded_unit_of_another_quantity_before_it_starts(files, capsys):
+    rec = files["dir"] / "recorded.csv"
+    t = np.arange(64) * 1e-3
+    rec.write_text("time,u,y\n" + "".join(f"{ti:g},1,{ti:g}\n" for ti in t))
+    code, _, err = run(["diagnose", files["model"], rec, "--inputs", "u", "--outputs", "y",
+                        "--units", "y=kPa", "--report", files["dir"] / "report"], capsys)
+    failed(code, err, rec, "'y'", "'kPa'", "'V'", "model 'lag3'")
+    assert not (files["dir"] / "report").exists()
 
 
 # ---- 2: a wrong command line --------------------------------------------------------------------

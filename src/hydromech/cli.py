@@ -157,7 +157,7 @@ def cmd_simulate(args) -> int:
     """Simulate MODEL.py or an FMU from 0 to --stop [s]; write time and outputs as CSV."""
     import numpy as np
 
-    from .diagnose.recording import check_units, load_recording
+    from .diagnose.recording import load_inputs
     from .simulation import simulate
     _refuse_existing(args.out, args.overwrite)
     if args.plot:
@@ -167,17 +167,16 @@ def cmd_simulate(args) -> int:
         inputs = {n for n, (c, _) in variables.items() if c == "input"}
         table = None
         if args.input:
-            rec = load_recording(args.input, units=_units(args.units))
-            unknown = [ch for ch in rec.channels if ch not in inputs]
+            drive = load_inputs(args.input, units=_units(args.units),
+                                model={n: u for n, (c, u) in variables.items() if c == "input"})
+            unknown = [ch for ch in drive.channels if ch not in inputs]
             if unknown:
                 raise CliError(f"{args.input}: channel '{unknown[0]}' is not an input of "
                                f"{args.model}; its inputs are {', '.join(sorted(inputs)) or 'none'}")
-            check_units(rec, {n: u for n, (c, u) in variables.items() if c == "input"},
-                        args.model)
-            if rec.time[-1] < args.stop:
+            if drive.time[-1] < args.stop:
                 log.warning("%s ends at %g s, before --stop %g s: its last values are held",
-                            args.input, rec.time[-1], args.stop)
-            table = {n: (rec.time, rec[n]) for n in rec.channels}
+                            args.input, drive.time[-1], args.stop)
+            table = drive.as_fmpy_input()
         elif args.units:
             raise CliError("--units applies to the channels of --input; give --input CSV")
         outputs = _split(args.outputs) or None

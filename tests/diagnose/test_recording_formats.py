@@ -13,7 +13,7 @@ from hydromech import System
 from hydromech.components import signal as sg
 from hydromech.diagnose import recording as recmod
 from hydromech.diagnose.recording import (Recording, RecordingError, check_units,
-                                          load_recording)
+                                          load_inputs, load_recording)
 
 # 1 psi from its definition: a pound-force (0.45359237 kg x g_n) per square inch (0.0254 m)^2
 PSI = 0.45359237 * 9.80665 / 0.0254 ** 2
@@ -110,6 +110,28 @@ def test_the_unit_check_reads_the_fmus_model_description(tmp_path, export):
     load_recording(p, units={"reference": "mV"}, model=fmu)
     with pytest.raises(RecordingError, match=r"'reference' is recorded in 'bar' .* in 'V'"):
         load_recording(p, units={"reference": "bar"}, model=fmu)
+
+
+def test_an_input_table_takes_few_breakpoints_and_steps_but_not_disorder(tmp_path):
+    p = tmp_path / "drive.csv"
+    p.write_text("time,reference\n0,0\n0.5,0\n0.5,2000\n1,2000\n")
+    table = load_inputs(p, units={"reference": "mV"}, model=model())
+    np.testing.assert_array_equal(table.time, [0.0, 0.5, 0.5, 1.0])
+    np.testing.assert_allclose(table.channels["reference"], [0.0, 0.0, 2.0, 2.0])
+    arr = table.as_fmpy_input()
+    assert arr.dtype.names == ("time", "reference") and arr["reference"][2] == 2.0
+    with pytest.raises(RecordingError, match=r"'reference' is recorded in 'mm' .* in 'V'"):
+        load_inputs(p, units={"reference": "mm"}, model=model())
+    p.write_text("time,reference\n0,0\n0.5,1\n0.4,2\n")
+    with pytest.raises(RecordingError, match=r"drive.csv: time decreases from 0.5 s to 0.4 s "
+                                             r"at row 2"):
+        load_inputs(p)
+    p.write_text("time,reference\n0,0\n0.5,1\n0.5,2\n0.5,3\n")
+    with pytest.raises(RecordingError, match=r"0.5 s given more than twice"):
+        load_inputs(p)
+    p.write_text("time,reference\n0,0\n")
+    with pytest.raises(RecordingError, match=r"only 1 sample"):
+        load_inputs(p)
 
 
 # ---- MATLAB v7.3 (HDF5) ---------------------------------------------------------------------

@@ -76,6 +76,7 @@ class Recording:
 
     @property
     def duration(self) -> float:
+        """Time from the first to the last sample [s]."""
         return float(self.time[-1] - self.time[0])
 
     def __getitem__(self, name) -> np.ndarray:
@@ -173,6 +174,77 @@ def load_recording(path, *, units: dict | None = None, time_channel: str = "time
     of the same name (check_units).  Uneven sampling is resampled with a warning.  Returns
     the Recording (time [s], channels in SI, ``units`` the units they were recorded in)."""
     path = os.fspath(path)
+    time, channels, recorded = _read_in_si(path, units, time_channel)
+    rec = Recording(time, channels, path, units=recorded)
+    if model is not None:
+        check_units(rec, model)
+    _unit_sanity(rec)
+    return resample_uniform(rec)
+
+
+@dataclass
+class InputTable:
+    """Signals that drive a simulation's inputs: values at the breakpoints ``time`` [s],
+    linear in between; a time stamp given twice is a step (the second value holds from
+    then on).  channels in SI; units: {channel: unit} they were given in, where known."""
+    time: np.ndarray
+    channels: dict[str, np.ndarray]
+    source: str = "<memory>"
+    units: dict[str, str] = field(default_factory=dict)
+
+    def as_fmpy_input(self) -> np.ndarray:
+        """The table as fmpy's input: a structured array with fields time [s] and one per
+        channel."""
+        out = np.zeros(self.time.size, dtype=[("time", float)]
+                       + [(n, float) for n in self.channels])
+        out["time"] = self.time
+        for n, v in self.channels.items():
+            out[n] = v
+        return out
+
+
+def load_inputs(path, *, units: dict | None = None, time_channel: str = "time",
+                model=None) -> InputTable:
+    """Read the signals that drive a simulation from any file load_recording reads.
+
+    Unlike a recording, two samples suffice, nothing is resampled, and a repeated time stamp
+    is a step; time must not decrease and every value must be finite (refused with the file,
+    channel and row named).  units and model as for load_recording: channels converted to SI
+    and checked against the model input of the same name."""
+    path = os.fspath(path)
+    time, channels, recorded = _read_in_si(path, units, time_channel)
+    time = np.asarray(time, dtype=float).ravel()
+    if time.size < 2:
+        raise RecordingError(f"{path}: only {time.size} sample(s); an input table needs at "
+                             "least 2")
+    bad = ~np.isfinite(time)
+    if bad.any():
+        raise RecordingError(f"{path}: time has a non-finite value at row {int(np.argmax(bad))}")
+    d = np.diff(time)
+    if np.any(d < 0):
+        i = int(np.argmax(d < 0))
+        raise RecordingError(f"{path}: time decreases from {time[i]:g} s to {time[i + 1]:g} s "
+                             f"at row {i + 1}; give the breakpoints in time order")
+    if np.any((d[1:] == 0) & (d[:-1] == 0)):
+        i = int(np.argmax((d[1:] == 0) & (d[:-1] == 0)))
+        raise RecordingError(f"{path}: time stamp {time[i]:g} s given more than twice (rows "
+                             f"{i}..{i + 2}); a step needs it twice")
+    for name, v in channels.items():
+        v = np.asarray(v, dtype=float).ravel()
+        bad = ~np.isfinite(v)
+        if bad.any():
+            i = int(np.argmax(bad))
+            raise RecordingError(f"{path}: channel '{name}' has {int(bad.sum())} NaN/inf "
+                                 f"sample(s), the first at t = {time[i]:g} s (row {i})")
+        channels[name] = v
+    table = InputTable(time, channels, path, recorded)
+    if model is not None:
+        check_units(table, model)
+    return table
+
+
+def _read_in_si(path, units, time_channel):
+    """(time [s], {channel: values in SI}, {channel: unit recorded in}) of a file."""
     if not os.path.isfile(path):
         what = "is not a file" if os.path.exists(path) else "does not exist"
         raise RecordingError(f"recording {path} {what}")
@@ -213,18 +285,14 @@ def load_recording(path, *, units: dict | None = None, time_channel: str = "time
             if from_file:        # a unit the table does not know: the values stay as they are
                 warnings.warn(f"{path}: channel '{name}' is in '{unit}', a unit hydromech does "
                               "not know; its values are used as they are (give units= to "
-                              "convert it)", stacklevel=2)
+                              "convert it)", stacklevel=3)
                 continue
             raise RecordingError(f"{path}: unknown unit '{unit}' for channel '{name}'; known: "
                                  f"{', '.join(known_symbols())} with SI prefixes, products "
                                  "and quotients (e.g. 'mm/s', 'kN')") from None
         channels[name] = channels[name] * base.factor
         recorded[name] = unit
-    rec = Recording(time, channels, path, units=recorded)
-    if model is not None:
-        check_units(rec, model)
-    _unit_sanity(rec)
-    return resample_uniform(rec)
+    return time, channels, recorded
 
 
 def _time_factor(path, time_channel, unit, from_file) -> float:
@@ -236,7 +304,7 @@ def _time_factor(path, time_channel, unit, from_file) -> float:
     if base is None or not same_dimension(base, si_factor("s")):
         if from_file and base is None:
             warnings.warn(f"{path}: the time channel '{time_channel}' is in '{unit}', a unit "
-                          "hydromech does not know; it is taken as s", stacklevel=3)
+                          "hydromech does not know; it is taken as s", stacklevel=4)
             return 1.0
         raise RecordingError(f"{path}: unit '{unit}' given for the time channel "
                              f"'{time_channel}' is not a unit of time (such as "
@@ -263,10 +331,10 @@ def _model_units(model) -> dict[str, str]:
     return out
 
 
-def check_units(rec: Recording, model, what: str | None = None) -> None:
+def check_units(rec, model, what: str | None = None) -> None:
     """Refuse a channel whose recorded unit (rec.units) measures another quantity than the
     model variable of the same name, naming both units (e.g. 'p_A' recorded in 'mm' against
-    a model variable in 'Pa').
+    a model variable in 'Pa').  rec: a Recording or an InputTable.
 
     model: a System (inputs and outputs), an FMU file (every variable of its
     modelDescription) or {variable: unit}.  A variable declared without a unit ('') or in a
@@ -351,7 +419,7 @@ def _read_csv_fast(path, text, lines, time_channel):
         return None
     if cut is not None:
         warnings.warn(f"{path}: the last line ({cut}) has no line end, so it may be cut "
-                      "short (a truncated file); it was dropped", stacklevel=4)
+                      "short (a truncated file); it was dropped", stacklevel=5)
     cols = {h: data[:, i] for i, h in enumerate(header)}
     return cols.pop(time_channel), cols
 
@@ -367,7 +435,7 @@ def _read_csv_rows(path, text, lines, time_channel):
     if header[-1] == "" and len(header) > 1 and all(len(r) == len(header) and not r[-1].strip()
                                                     for _, r in body):
         warnings.warn(f"{path}: every line ends with a delimiter; the empty last column was "
-                      "ignored", stacklevel=4)
+                      "ignored", stacklevel=5)
         header = header[:-1]
         body = [(lineno, r[:-1]) for lineno, r in body]
     if body and not text.endswith(("\n", "\r")) and len(body[-1][1]) == len(header) \
@@ -376,7 +444,7 @@ def _read_csv_rows(path, text, lines, time_channel):
         # that still parses.  (A cut line that does not parse is refused below.)
         lineno, _ = body.pop()
         warnings.warn(f"{path}: the last line ({lineno}) has no line end, so it may be cut "
-                      "short (a truncated file); it was dropped", stacklevel=4)
+                      "short (a truncated file); it was dropped", stacklevel=5)
     if time_channel not in header:
         raise RecordingError(f"{path}: no '{time_channel}' column in the header "
                              f"({', '.join(header[:12])})")
@@ -607,5 +675,5 @@ def _onto(time, t_k, v, path, name, tname):
                              f"{time[0]:g}..{time[-1]:g} s; it cannot be extrapolated")
     warnings.warn(f"{path}: channel '{name}' ({v.size} samples at its own time stamps "
                   f"'{tname}') was interpolated linearly onto '{len(time)}' samples of time",
-                  stacklevel=4)
+                  stacklevel=5)
     return np.interp(time, t_k, v)
