@@ -37,8 +37,11 @@ import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
-sys.path.insert(0, os.path.join(ROOT, "examples"))
-sys.path.insert(0, HERE)
+if not __package__:
+    # run as a script (python benchmarks/run.py, and each --worker): the examples and the
+    # benchmarks package importable; imported as benchmarks.run, the caller's path has them
+    sys.path.insert(0, os.path.join(ROOT, "examples"))
+    sys.path.insert(0, ROOT)
 
 SPAN = 10.0                 # [s] of fatigue profile simulated
 PROFILE = dict(t_step=0.2, n=51)
@@ -174,7 +177,7 @@ def work_simulate(case, fmu, kinds, reps=2):
 def work_scipy(case, span):
     """The hand-written model with solve_ivp (Radau, rtol 1e-6, atol 1e-6 x the FMU's state
     nominals, finite-difference Jacobian, continuous reference, no event handling)."""
-    import baseline
+    from benchmarks import baseline
     from demo_rig import GAINS, PARAMETERS, fatigue_reference
     model = baseline.RigODE(PARAMETERS["updated"], GAINS[("updated", "position")],
                             "play" if case == "play" else "rigid",
@@ -193,7 +196,7 @@ def work_accuracy(case, fmu):
     0.3 s, the check that both are the same equations."""
     import numpy as np
 
-    import baseline
+    from benchmarks import baseline
     import hydromech
     from demo_rig import GAINS, PARAMETERS
     dt = 1e-3

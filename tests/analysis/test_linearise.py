@@ -135,6 +135,7 @@ def test_finite_differences_confirm_the_analytic_jacobian(msd_fmu):
         np.testing.assert_allclose(a, b, rtol=1e-6, atol=1e-9 * np.max(np.abs(a)))
 
 
+@pytest.mark.slow
 def test_a_system_is_exported_and_linearised_directly():
     lin = linearise(forced_msd())
     assert lin.eig()[0] == pytest.approx([np.sqrt(C / M) / (2 * np.pi)], rel=1e-12)

@@ -10,6 +10,8 @@ from hydromech.components import hydraulic as hy
 from hydromech.components import structure as st
 from hydromech.components import translational as tr
 
+pytestmark = pytest.mark.slow     # the demonstration rig, compiled and linearised
+
 K_SX = 80.0      # V/m
 
 

@@ -3,21 +3,17 @@ rig of examples/): it must measure the right thing before its numbers mean anyth
 assertions: timings depend on the machine."""
 from __future__ import annotations
 
-import os
-import sys
-
 import numpy as np
 import pytest
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-sys.path.insert(0, os.path.join(ROOT, "examples"))
-sys.path.insert(0, os.path.join(ROOT, "benchmarks"))
+# the repository root and examples/ are on pytest's pythonpath (pyproject.toml)
+import hydromech
+from benchmarks import baseline
+from benchmarks import run
+from demo_rig import GAINS, PARAMETERS, build_rig, fatigue_reference, profile_signal
+from multi_actuator_rig import build_multi_rig
 
-import baseline  # noqa: E402
-import hydromech  # noqa: E402
-from demo_rig import GAINS, PARAMETERS, build_rig, fatigue_reference, profile_signal  # noqa: E402
-from multi_actuator_rig import build_multi_rig  # noqa: E402
-import run  # noqa: E402
+pytestmark = pytest.mark.slow     # the benchmark's rigs, compiled and simulated
 
 
 @pytest.mark.parametrize("N", [1, 2])

@@ -4,9 +4,7 @@ fmi2GetDirectionalDerivative at one state, on models with explicit and implicit 
 from __future__ import annotations
 
 import ctypes
-import os
 import shutil
-import sys
 
 import numpy as np
 import pytest
@@ -17,13 +15,10 @@ from hydromech.codegen import sparse_jacobian as sj
 from hydromech.codegen.c_model import generate
 from hydromech.fmu_export.build import build_fmu
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-sys.path.insert(0, os.path.join(ROOT, "examples"))
-sys.path.insert(0, os.path.join(ROOT, "tests", "pipeline"))
-
-from demo_rig import build_rig  # noqa: E402
-from multi_actuator_rig import build_multi_rig  # noqa: E402
-from pipeline_models import rigid_masses  # noqa: E402
+# examples/ and tests/pipeline are on pytest's pythonpath (pyproject.toml)
+from demo_rig import build_rig
+from multi_actuator_rig import build_multi_rig
+from pipeline_models import rigid_masses
 
 
 def jacobian(system, mode, tmp_path, inputs=None):
@@ -64,6 +59,7 @@ def jacobian(system, mode, tmp_path, inputs=None):
     return J
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("make, inputs", [
     (lambda: build_rig("updated", interface="play"), {"reference": 0.3}),
     (lambda: rigid_masses(lever=2.0), None),          # an implicit (algebraic) block

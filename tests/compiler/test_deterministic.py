@@ -14,6 +14,7 @@ import zipfile
 from pathlib import Path
 
 import numpy
+import pytest
 import sympy
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
@@ -72,6 +73,7 @@ def _export(seed, out):
     return files
 
 
+@pytest.mark.slow
 def test_generated_code_does_not_depend_on_the_hash_seed(tmp_path):
     first, second = (_export(seed, tmp_path / f"seed{seed}") for seed in SEEDS)
     different = [name for name in first if first[name] != second[name]]
@@ -93,7 +95,6 @@ def _unrelated_table():
 
 def _driven_rig():
     """The demonstration rig with its reference played by a fatigue load profile (a table)."""
-    sys.path.insert(0, str(EXAMPLES))
     from demo_rig import build_rig, fatigue_reference
     from hydromech.components import signal as sg
     s = build_rig("updated", interface="play")
@@ -103,6 +104,7 @@ def _driven_rig():
     return s
 
 
+@pytest.mark.slow
 def test_the_rig_built_twice_in_one_process_gives_the_same_fmu(tmp_path):
     first, guid1 = _fmu_files(_driven_rig().export_fmu(tmp_path / "a.fmu"))
     _unrelated_table()

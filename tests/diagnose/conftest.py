@@ -1,5 +1,4 @@
+"""examples/ is importable through pytest's pythonpath (pyproject.toml)."""
 import os
-import sys
 
-sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "..", "examples"))
 SHARED = os.path.join(os.path.dirname(__file__), "..", "..", "..", "shared")

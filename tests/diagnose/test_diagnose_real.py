@@ -9,6 +9,8 @@ import pytest
 
 from conftest import SHARED
 
+pytestmark = pytest.mark.slow     # diagnoses of real recordings, a minute or more each
+
 EMPS = os.path.join(SHARED, "data", "real", "emps", "DATA_EMPS.mat")
 MODEL = os.path.join(os.path.dirname(__file__), "..", "..", "examples", "emps_model.py")
 
@@ -38,10 +40,8 @@ REAL = os.path.join(os.path.dirname(__file__), "..", "..", "examples", "real")
 
 
 def _real(module):
+    """examples/real/<module> (on pytest's pythonpath, pyproject.toml)."""
     import importlib
-    import sys as _sys
-    if REAL not in _sys.path:
-        _sys.path.insert(0, REAL)
     return importlib.import_module(module)
 
 

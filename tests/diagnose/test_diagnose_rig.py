@@ -11,6 +11,8 @@ import hydromech
 from demo_rig import build_rig
 from rig_recordings import make_recording, proof_truth, proof_verdict
 
+pytestmark = pytest.mark.slow     # a diagnosis of the rig per case, minutes each
+
 CHANNELS = ["x_piston", "F_loadcell", "p_A", "p_B"]
 
 #: effect -> the candidates offered (the truth and its look-alikes)

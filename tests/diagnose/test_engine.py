@@ -39,6 +39,7 @@ def lag_recording(k, T=0.05, noise=0.01, seed=3, duration=6.0, fs=500.0):
     return Recording(t, {"u": u, "y": y + rng.normal(0, noise, t.size)}, "lag.csv")
 
 
+@pytest.mark.slow
 def test_a_second_diagnosis_in_the_same_folder_answers_for_its_own_model(tmp_path):
     rec = lag_recording(k=2.0)
     work = tmp_path / "w"
@@ -70,6 +71,7 @@ def test_a_residual_far_above_the_noise_is_never_consistent(tmp_path):
     assert report["remaining"] and report["remaining"][0]["channel"] == "y"
 
 
+@pytest.mark.slow
 def test_a_gain_beyond_its_first_search_range_is_found_by_widening(tmp_path):
     # the gain candidate searches 0.05-20 x nominal first; the truth is 60 x
     rec = lag_recording(k=60.0, noise=0.3)
@@ -82,6 +84,7 @@ def test_a_gain_beyond_its_first_search_range_is_found_by_widening(tmp_path):
     assert not top.at_bound
 
 
+@pytest.mark.slow
 def test_cli_passes_set_to_build_and_names_the_verdict(tmp_path):
     rec = lag_recording(k=2.0)
     csv = tmp_path / "lag.csv"

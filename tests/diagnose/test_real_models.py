@@ -3,7 +3,6 @@ simulates its recording excerpt, misses what its SOURCE.md says it misses, and a
 least-squares computation (numpy/scipy, not hydromech.diagnose) with the documented effect
 added lands on the published or reference value."""
 import os
-import sys
 
 import numpy as np
 import pytest
@@ -11,12 +10,12 @@ import pytest
 from conftest import SHARED
 
 REAL = os.path.join(SHARED, "data", "real")
-sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "..", "examples", "real"))
 
-pytestmark = pytest.mark.skipif(not os.path.isdir(REAL),
-                                reason="shared real data not beside the repository")
+pytestmark = [pytest.mark.slow,     # each model simulated on its real recording
+              pytest.mark.skipif(not os.path.isdir(REAL),
+                                 reason="shared real data not beside the repository")]
 
-import _playback as pb  # noqa: E402
+import _playback as pb  # noqa: E402  (examples/real, on pytest's pythonpath)
 
 
 @pytest.fixture(scope="module")

@@ -23,6 +23,7 @@ def vdp_reference():
                      jac=jac, dense_output=True)
 
 
+@pytest.mark.slow
 def test_van_der_pol_follows_radau_through_its_jumps(vdp_fmu, vdp_reference):
     """Hairer's VDPOL with eps = 1e-6 (mu = 1000): slow drift, then a jump where y reaches
     ~1e6 in ~1e-6 s.  The global error stays within 10 rtol of the solution's magnitude."""

@@ -1,4 +1,1 @@
-import os
-import sys
-
-sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "..", "examples"))
+"""examples/ is importable through pytest's pythonpath (pyproject.toml)."""

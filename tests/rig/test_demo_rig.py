@@ -7,6 +7,8 @@ import hydromech
 from demo_rig import CHANNELS, PARAMETERS, build_rig, fatigue_reference, profile_signal
 from hydromech.analysis import estimate_frf, linearise
 
+pytestmark = pytest.mark.slow     # the demonstration rig, compiled and simulated
+
 K_SX = 80.0
 
 

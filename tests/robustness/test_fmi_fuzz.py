@@ -45,6 +45,7 @@ def run_checked(lib, meta, seq, unsafe=False):
     return trace
 
 
+@pytest.mark.slow
 @settings(max_examples=250, deadline=None, suppress_health_check=list(HealthCheck))
 @given(data=st.data())
 def test_random_call_sequences_are_refused_or_served_never_crash(lib, fuzz_meta, data):

@@ -9,6 +9,8 @@ import subprocess
 import sys
 import textwrap
 
+import pytest
+
 SCRIPT = textwrap.dedent(r'''
     import gc, sys
     import numpy as np
@@ -54,6 +56,7 @@ SCRIPT = textwrap.dedent(r'''
 ''')
 
 
+@pytest.mark.slow
 def test_fmus_that_log_after_an_fmpy_call_with_its_own_logger_do_not_crash_the_host(tmp_path):
     here = os.path.dirname(os.path.abspath(__file__))
     proc = subprocess.run([sys.executable, "-c", SCRIPT, str(tmp_path), here],

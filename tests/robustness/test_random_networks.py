@@ -46,6 +46,7 @@ def stored_energy(net, res) -> np.ndarray:
     return e
 
 
+@pytest.mark.slow
 @settings(max_examples=10, **RELAXED)
 @given(net=mechanical(damped=False, forced=False))
 def test_undamped_mass_spring_networks_keep_their_energy(net, fmu_dir):
@@ -59,6 +60,7 @@ def test_undamped_mass_spring_networks_keep_their_energy(net, fmu_dir):
     COUNTS["energy"] += 1
 
 
+@pytest.mark.slow
 @settings(max_examples=4, **RELAXED)
 @given(net=mechanical())
 def test_random_mechanical_networks_compile_export_and_run(net, fmu_dir):
@@ -69,6 +71,7 @@ def test_random_mechanical_networks_compile_export_and_run(net, fmu_dir):
     COUNTS["valid"] += 1
 
 
+@pytest.mark.slow
 @settings(max_examples=5, **RELAXED)
 @given(net=hydraulic())
 def test_random_hydraulic_networks_compile_export_and_run(net, fmu_dir):

@@ -2,21 +2,15 @@
 must give exactly fmpy's result - same communication points, same inputs, same calls."""
 from __future__ import annotations
 
-import os
-import sys
-
 import numpy as np
 import pytest
 
 import hydromech
 from hydromech.core.errors import SimulationError
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-sys.path.insert(0, os.path.join(ROOT, "examples"))
-sys.path.insert(0, os.path.join(ROOT, "tests", "pipeline"))
-
-from demo_rig import build_rig, fatigue_reference, profile_signal  # noqa: E402
-from pipeline_models import mass_spring_damper  # noqa: E402
+# examples/ and tests/pipeline are on pytest's pythonpath (pyproject.toml)
+from demo_rig import build_rig, fatigue_reference, profile_signal
+from pipeline_models import mass_spring_damper
 
 
 @pytest.fixture(scope="module")

@@ -1,12 +1,7 @@
 """FMUs for the study tests, built once per session into pytest's tmp dirs."""
-import os
-import sys
-
 import pytest
 
-sys.path.insert(0, os.path.dirname(__file__))
-
-from study_models import mass_spring_damper, servo  # noqa: E402
+from study_models import mass_spring_damper, servo     # beside this conftest (pytest's path)
 
 
 @pytest.fixture(scope="session")

@@ -49,6 +49,7 @@ def test_serial_and_local_pool_give_identical_tables(local_table, msd_fmu):
     same(study.run(msd_fmu, POINTS, METRICS, **SIM, backend="serial"), local_table)
 
 
+@pytest.mark.slow
 def test_dask_local_cluster_gives_the_local_pool_table_and_ships_the_fmu_once(
         local_table, msd_fmu, tmp_path):
     distributed = pytest.importorskip("distributed")

@@ -34,6 +34,7 @@ def data_rows(path):
         return fh.read().splitlines()[1:]
 
 
+@pytest.mark.slow
 def test_a_killed_study_resumes_without_rerunning_finished_points(msd_fmu, tmp_path):
     out, log = tmp_path / "killed.csv", tmp_path / "calls.log"
     script = tmp_path / "study_script.py"

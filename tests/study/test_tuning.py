@@ -1,7 +1,5 @@
 """Controller tuning: the open-loop plant recovered from a closed-loop FMU, margins of the
 thesis controller on the demonstration rig (RIG_SPEC section 3), and a small tuning run."""
-import os
-import sys
 
 import numpy as np
 import pytest
@@ -41,7 +39,6 @@ def test_tuning_the_servo_meets_the_margins_and_beats_the_untuned_gains(servo_fm
 
 @pytest.fixture(scope="module")
 def rig_plant(tmp_path_factory):
-    sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "..", "examples"))
     from demo_rig import build_rig
     fmu = build_rig("updated").export_fmu(tmp_path_factory.mktemp("rig") / "rig.fmu")
     # friction linearised to its viscous part, as the thesis does
