@@ -127,3 +127,22 @@ def test_a_job_that_crashes_its_worker_costs_that_job_only():
     from hydromech.diagnose.fitting import Pool
     out = Pool(2).map(_square_or_crash, [1, 2, 3, 4], on_crash=lambda job: "crashed")
     assert out == [1, "crashed", 9, 16]
+
+
+def test_candidate_models_with_recorded_tables_compile_in_the_workers(tmp_path):
+    """A round's candidates compile on the worker pool; their Systems hold the recording as
+    a table, whose data a pickled System does not carry: every one must still build (and
+    simulate the playback like the model compiled here does)."""
+    from hydromech.diagnose import engine
+    rec = lag_recording(1.0, duration=2.0)
+    prepared = engine.play_back(lag_model(), rec, ["u"], ["y"])
+    session = engine._Session(str(tmp_path), 2)
+    try:
+        built = session.fmus([("a", prepared), ("b", prepared.copy("lag_b"))])
+    finally:
+        session.close()
+    assert all(isinstance(v, str) for v in built.values()), built
+    here = prepared.export_fmu(tmp_path / "here.fmu")
+    y = [hydromech.simulate(f, stop_time=1.0, output=["y"], output_interval=0.01)["y"]
+         for f in (built["a"], here)]
+    assert np.max(np.abs(y[0] - y[1])) <= 1e-12

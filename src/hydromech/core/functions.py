@@ -66,6 +66,22 @@ def table_id(xs, ys, kind: str, name: str) -> int:
     return int.from_bytes(h.digest()[:8], "little") >> 1
 
 
+def tables_snapshot() -> dict:
+    """{id: (xs, ys, kind, name)} of every table this process knows: what another process
+    needs (:func:`register_tables`) to compile a System that was pickled to it, since a
+    pickled Table carries its id only."""
+    return {k: (*v, _NAMES[k]) for k, v in _TABLES.items()}
+
+
+def register_tables(snapshot: dict) -> None:
+    """Make the tables of a :func:`tables_snapshot` known in this process (ids checked)."""
+    for k, (xs, ys, kind, name) in snapshot.items():
+        if k not in _TABLES:
+            if table_id(xs, ys, kind, name) != k:
+                raise ModelError(f"{name}: table data do not match its id {k}")
+            table(xs, ys, sp.Symbol("x"), kind, name)
+
+
 def table_data(k: int):
     """(xs, ys, kind) of the table with id k."""
     return _TABLES[int(k)]

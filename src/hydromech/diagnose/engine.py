@@ -31,6 +31,7 @@ import numpy as np
 
 from ..components import signal as sg
 from ..core.errors import ModelError
+from ..core.functions import tables_snapshot
 from ..core.progress import Progress
 from ..core.system import System
 from . import fitting
@@ -533,8 +534,9 @@ class _Session:
             path = self._path(key)
             self.paths[key] = path              # reserves the numbered name
             jobs.append((key, system, path))
+        tables = tables_snapshot() if jobs else {}      # a pickled Table carries its id only
         for (key, _, path), (ok, why) in zip(jobs, self.pool.map(
-                fitting.worker_export, [(system, path) for _, system, path in jobs],
+                fitting.worker_export, [(system, path, tables) for _, system, path in jobs],
                 fitting.crashed_export)):
             if ok:
                 out[key] = path
@@ -558,6 +560,10 @@ def _variants(session, model: _Model, cands, round_, log):
     by_key = {c.key: c for c in cands}
     fmus = session.fmus([(f"{round_}:{k}", sys_c) for k, sys_c in built.items()
                          if by_key[k].build])
+    failed = [f for f in fmus.values() if isinstance(f, Exception)]
+    if len(failed) >= 2 and len(failed) == len(fmus):
+        # one candidate may not compile; every one failing is a defect, never a finding
+        raise ModelError(f"no candidate model of '{model.system.name}' compiles: {failed[0]}")
     out = {}
     for k, sys_c in built.items():
         fmu = fmus[f"{round_}:{k}"] if by_key[k].build else model.fmu

@@ -15,6 +15,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from ..core.errors import SimulationError
+from ..core.functions import register_tables
 from .candidates import Candidate
 from .spectra import Spectra, residual as band_residual
 
@@ -475,8 +476,9 @@ def worker_polish(args):
 
 def worker_export(args):
     """Compile one candidate's System to its FMU: (True, '') or (False, what stopped it)."""
-    system, path = args
+    system, path, tables = args
     try:
+        register_tables(tables)
         system.export_fmu(path, overwrite=True)
         return True, ""
     except Exception as exc:        # noqa: BLE001 - a candidate that cannot be built is out
