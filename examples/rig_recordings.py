@@ -22,7 +22,7 @@ NOISE = {"u_valve": 1e-3, "x_spool": 1e-3, "x_piston": 2e-6, "F_loadcell": 5.0, 
 
 
 #: supply sag case: the line's pressure drop at the valve's rated flow over the supply pressure
-SAG_DROP = 0.04
+SAG_DROP = 0.1
 
 #: clamping length [m] of the 'parameter' case's truth (the model has RIG_SPEC's updated 3.1013)
 TRUE_L = 3.0
