@@ -31,6 +31,7 @@ import numpy as np
 
 from ..components import signal as sg
 from ..core.errors import ModelError
+from ..core.functions import tables_snapshot
 from ..core.progress import Progress
 from ..core.system import System
 from . import fitting
@@ -533,8 +534,9 @@ class _Session:
             path = self._path(key)
             self.paths[key] = path              # reserves the numbered name
             jobs.append((key, system, path))
+        tables = tables_snapshot() if jobs else {}      # a pickled Table carries its id only
         for (key, _, path), (ok, why) in zip(jobs, self.pool.map(
-                fitting.worker_export, [(system, path) for _, system, path in jobs],
+                fitting.worker_export, [(system, path, tables) for _, system, path in jobs],
                 fitting.crashed_export)):
             if ok:
                 out[key] = path
@@ -558,6 +560,10 @@ def _variants(session, model: _Model, cands, round_, log):
     by_key = {c.key: c for c in cands}
     fmus = session.fmus([(f"{round_}:{k}", sys_c) for k, sys_c in built.items()
                          if by_key[k].build])
+    failed = [f for f in fmus.values() if isinstance(f, Exception)]
+    if len(failed) >= 2 and len(failed) == len(fmus):
+        # one candidate may not compile; every one failing is a defect, never a finding
+        raise ModelError(f"no candidate model of '{model.system.name}' compiles: {failed[0]}")
     out = {}
     for k, sys_c in built.items():
         fmu = fmus[f"{round_}:{k}"] if by_key[k].build else model.fmu
@@ -692,13 +698,22 @@ def _accept(session, setup, model: _Model, c: Candidate, r: fitting.FitResult, v
 
 def _whole_record(new: _Model, old: _Model) -> tuple[float, float, dict]:
     """(old SSE, new SSE, {channel: (old NRMSE, new NRMSE)}) over the whole record, both
-    seen in the new model's band."""
+    seen in the new model's band.  On a chattering model the SSEs are those of the
+    comparison the effect was chosen in (the old model's band and band powers, the new
+    model with its own irreducible error, see fitting.sse): a recalibration whose tolerance
+    runs stay coherent further up moves the time-domain band into the chatter, where the
+    new model cannot follow a recording of the same physics either."""
     p = new.problem
     every = np.ones(p.grid.size, bool)
     a, b = old.comp.raw, new.comp.raw
     na, nb = fitting.nrmse_by_channel(p, a, every), fitting.nrmse_by_channel(p, b, every)
-    return (fitting.sse(p, a, every), fitting.sse(p, b, every),
-            {ch: (na[ch], nb[ch]) for ch in p.outputs})
+    per_channel = {ch: (na[ch], nb[ch]) for ch in p.outputs}
+    if fitting.is_chaotic(old.problem):
+        q = old.problem
+        own = fitting.own_sigma(replace(q, fmu=new.fmu), {}, q.grid[-1])
+        return (fitting.sse(q, a, every),
+                fitting.sse(fitting.with_own_sigma(q, own), b, every), per_channel)
+    return fitting.sse(p, a, every), fitting.sse(p, b, every), per_channel
 
 
 def _round(session, setup, ctx, model: _Model, allowed, tried, k, progress, log):
