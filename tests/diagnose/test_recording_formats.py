@@ -234,3 +234,16 @@ def test_an_unreadable_daq_file_names_itself(tmp_path):
         with pytest.raises(RecordingError, match=name):
             load_recording(p)
     gc.collect()
+
+
+def test_diagnose_refuses_a_channel_of_another_quantity_before_any_run(tmp_path):
+    """The Python API checks units as the CLI does: a pressure channel recorded in mm is
+    refused, naming both units, before anything is compiled."""
+    import hydromech
+    t, ch = channels()
+    p = tmp_path / "r.csv"
+    Recording(t, {"x_piston": ch["x_piston"], "p_A": ch["p_A"]}).to_csv(p)
+    rec = load_recording(p, units={"p_A": "mm"})
+    with pytest.raises(RecordingError, match=r"'p_A' is recorded in 'mm' .* in 'Pa'"):
+        hydromech.diagnose(model(), rec, outputs=["p_A"], workdir=tmp_path / "w")
+    assert not (tmp_path / "w").exists() or not any((tmp_path / "w").glob("*.fmu"))

@@ -39,7 +39,7 @@ from .candidates import EFFECTS, Candidate, Context, candidates_for
 from .localise import Located, locate
 from .noise import ChannelTest, noise_std, residual_tests, satterthwaite
 from .spectra import make_spectra, residual as band_residual
-from .recording import Recording, RecordingError, load_recording
+from .recording import Recording, RecordingError, check_units, load_recording
 
 #: a candidate must remove this fraction of the judged error above the irreducible one
 MIN_GAIN = 0.25
@@ -250,6 +250,7 @@ def play_back(system: System, rec: Recording, inputs, outputs=()) -> System:
         if y not in system.outputs:
             raise ModelError(f"model '{system.name}' has no output '{y}' for recorded channel "
                              f"'{y}'; its outputs are {', '.join(system.outputs) or 'none'}")
+    check_units(rec, system)      # a channel in another quantity than its variable: refused
     s = system.copy()
     for u in inputs:
         pb = s.add(sg.TablePlayback(f"{u}_recorded", rec.time, rec[u]))
