@@ -24,6 +24,7 @@ RIVALS = {
     "friction_asymmetric": ["friction", "friction_asymmetric"],
     "parameter": ["parameter", "gain", "structural_mode"],
     "entrained_air": ["entrained_air", "parameter"],        # a low bulk modulus looks alike
+    "supply_sag": ["supply_sag", "leakage", "parameter"],   # a lower supply pressure too
 }
 
 
