@@ -723,12 +723,19 @@ def _round(session, setup, ctx, model: _Model, allowed, tried, k, progress, log)
     if not cands:
         log.append(f"round {k}: no candidate left")
         return None, None, []
+    t0 = _time.perf_counter()
     variants = _variants(session, model, cands, k - 1, log)
     cands = [c for c in cands if c.key in variants]
+    t1 = _time.perf_counter()
     screened = _screen(session, cands, variants, progress)
     order = sorted(cands, key=lambda c: (screened[c.key][0], c.complexity))
     to_fit = [c for c in order if np.isfinite(screened[c.key][0])][:N_FIT]
+    t2 = _time.perf_counter()
     results = _fit(session, to_fit, variants, screened, progress)
+    log.append(f"round {k}: time: compile {t1 - t0:.0f} s ({sum(1 for c in cands if c.build)} "
+               f"models), screen {t2 - t1:.0f} s ({len(cands)}), fit "
+               f"{_time.perf_counter() - t2:.0f} s ({len(to_fit)}, "
+               f"{sum(r.nfev for r in results.values())} evaluations)")
     n_valid = fitting.residuals(model.problem, model.comp.raw, setup.valid).size
     ratio = model.problem.n_eff_ratio
     choice = _choose(results, to_fit, n_valid, ratio, log)
@@ -765,7 +772,10 @@ def _round(session, setup, ctx, model: _Model, allowed, tried, k, progress, log)
                          f"chaos alone changes ({chaos_bar:.4g})")
         log.append(f"  {c.key}: {effect.reason}")
         return None, None, [effect] + rejected
+    t3 = _time.perf_counter()
     new, r = _accept(session, setup, model, c, r, variants[c.key], k, log)
+    log.append(f"  accepting {c.key} (recalibrate, polish, bake, recompile): "
+               f"{_time.perf_counter() - t3:.0f} s")
     old_sse, new_sse, per_channel = _whole_record(new, model)
     effect = _effect(c, r, k)
     effect.alternatives, effect.whole_record = alts, per_channel
