@@ -735,7 +735,7 @@ def _round(session, setup, ctx, model: _Model, allowed, tried, k, progress, log)
     log.append(f"round {k}: time: compile {t1 - t0:.0f} s ({sum(1 for c in cands if c.build)} "
                f"models), screen {t2 - t1:.0f} s ({len(cands)}), fit "
                f"{_time.perf_counter() - t2:.0f} s ({len(to_fit)}, "
-               f"{sum(r.nfev for r in results.values())} evaluations)")
+               f"{sum(r.nfev for r in results.values())} least-squares nfev)")
     n_valid = fitting.residuals(model.problem, model.comp.raw, setup.valid).size
     ratio = model.problem.n_eff_ratio
     choice = _choose(results, to_fit, n_valid, ratio, log)
