@@ -167,19 +167,42 @@ def own_error_penalty(problem: Problem, n: int, mask) -> float:
     return float(k * np.sum(np.log(problem.sigma**2 / problem.sigma_ref**2)))
 
 
+def judged_residual(problem: Problem, values: dict, stop, mask):
+    """(residual vector, raw run) of the model at ``values`` on the samples ``mask`` selects.
+    Judged with the candidate's own irreducible error (``sigma_ref`` set), that error is
+    measured again at ``values`` (a second run at a 10x tighter tolerance: how much it
+    chatters depends on the parameters) and the vector ends with one entry per channel,
+    sqrt(n log(sigma^2 / sigma_ref^2)), so that its sum of squares is :func:`sse`'s -2 log L
+    and least squares minimises that, never a fit that wanders to where the error it was
+    given flatters it.  (None, raw) for a failed run."""
+    raw = simulate(problem, values, stop)
+    if problem.sigma_ref is None:
+        return residuals(problem, raw, mask), raw
+    own = own_sigma(problem, values, stop, raw)
+    if own is None:
+        return None, raw
+    p = replace(problem, sigma=own)
+    r = residuals(p, raw, mask)
+    if r is None:
+        return None, raw
+    k = int(np.count_nonzero(mask[: raw.shape[0]]))
+    return np.concatenate([r, np.sqrt(k * np.log(own**2 / problem.sigma_ref**2))]), raw
+
+
 def is_chaotic(problem: Problem) -> bool:
     """Whether the model the problem was calibrated on chatters (its comparison needed band
     powers): only then may a candidate's own chaos differ enough to need measuring."""
     return problem.spectra is not None and problem.chaos is not None
 
 
-def own_sigma(problem: Problem, values: dict, stop) -> np.ndarray | None:
+def own_sigma(problem: Problem, values: dict, stop, raw=None) -> np.ndarray | None:
     """A candidate's own irreducible error per channel at ``values``: the problem's sigma
     with the reference model's chaos replaced by the candidate's (two runs at solver
     tolerances 10x apart, in the band), never below the reference's sigma; None when a run
     fails.  Play or an added friction can make the model chatter in a band where it did not:
-    judged against the reference's error the true effect would look wrong."""
-    a = simulate(problem, values, stop)
+    judged against the reference's error the true effect would look wrong.  raw: the run
+    at ``values`` when it is at hand."""
+    a = simulate(problem, values, stop) if raw is None else raw
     b = simulate(problem, values, stop, rtol=(problem.rtol or 1e-6) * 0.1)
     if a is None or b is None or a.shape != b.shape or not np.all(np.isfinite(b)):
         return None
@@ -295,12 +318,12 @@ def fit(problem: Problem, cand: Candidate, x0=None, max_nfev: int = 30,
     x0 = np.clip(x0, lo + 1e-9 * (hi - lo), hi - 1e-9 * (hi - lo))
     stop = problem.grid[problem.train][-1]
     n_train = int(problem.train.sum()) * len(problem.outputs)
-    log_term = own_error_penalty(problem, problem.grid.size, problem.train)
     spec = problem.spectra
-    size = n_train + (len(spec.channels) * spec.n_bands if spec is not None else 0)
+    size = (n_train + (len(spec.channels) * spec.n_bands if spec is not None else 0)
+            + (len(problem.outputs) if problem.sigma_ref is not None else 0))
 
     def residual(x):
-        r = residuals(problem, simulate(problem, _values(cand, x), stop), problem.train)
+        r, _ = judged_residual(problem, _values(cand, x), stop, problem.train)
         if r is None or r.size != size:
             return np.full(size, 1e3)           # a failed (or cut short) run: far off
         return r
@@ -314,9 +337,9 @@ def fit(problem: Problem, cand: Candidate, x0=None, max_nfev: int = 30,
         return FitResult(cand.key, {}, float("inf"), float("inf"), {}, ok=False,
                          message=str(exc))
     values = _values(cand, res.x)
-    full = simulate(problem, values)
-    s_train = float(2 * res.cost) + log_term
-    s_valid = sse(problem, full, problem.valid)
+    judged, full = judged_valid(problem, values)
+    s_train = float(2 * res.cost)
+    s_valid = sse(judged, full, problem.valid)
     # parameter uncertainty from the Gauss-Newton covariance, inflated for correlated samples
     std = {}
     try:
@@ -332,6 +355,17 @@ def fit(problem: Problem, cand: Candidate, x0=None, max_nfev: int = 30,
     return FitResult(cand.key, values, s_train, s_valid,
                      nrmse_by_channel(problem, full, problem.valid), std, int(res.nfev),
                      res.message, ok=bool(np.isfinite(s_valid)))
+
+
+def judged_valid(problem: Problem, values: dict):
+    """(problem to judge with, raw run of the whole record) at ``values``: with a candidate's
+    own irreducible error measured there when it is judged with its own (else as is)."""
+    full = simulate(problem, values)
+    if problem.sigma_ref is None or full is None:
+        return problem, full
+    own = own_sigma(problem, values, None, full)
+    return (replace(problem, sigma=np.maximum(own, problem.sigma_ref))
+            if own is not None else problem), full
 
 
 #: how often a fit that ends on a bound is repeated with that bound moved out
@@ -381,7 +415,8 @@ def _rescan(problem: Problem, cand, r: FitResult, max_nfev: int) -> FitResult:
         for d in np.linspace(-half, half, 13):
             xi = centre.copy()
             xi[0] = np.clip(centre[0] + d, lo, hi)
-            s = sse(problem, simulate(problem, _values(cand, xi), stop), problem.train)
+            r_i, _ = judged_residual(problem, _values(cand, xi), stop, problem.train)
+            s = float(np.sum(r_i**2)) if r_i is not None else float("inf")
             evaluations += 1
             if s < best:
                 best, best_x = s, xi
@@ -392,8 +427,8 @@ def _rescan(problem: Problem, cand, r: FitResult, max_nfev: int) -> FitResult:
         return again
     # the scan's point itself: evaluated like a fit, with the fit's covariance
     values = _values(cand, best_x)
-    full = simulate(problem, values)
-    return FitResult(r.key, values, best, sse(problem, full, problem.valid),
+    judged, full = judged_valid(problem, values)
+    return FitResult(r.key, values, best, sse(judged, full, problem.valid),
                      nrmse_by_channel(problem, full, problem.valid), r.std, r.nfev + evaluations + 1,
                      "coarse-to-fine scan of a rough residual", ok=bool(np.isfinite(best)))
 
