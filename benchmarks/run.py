@@ -138,8 +138,7 @@ def work_simulate(case, fmu, kinds, reps=2):
     import ctypes
 
     import hydromech
-    from fmpy import extract, read_model_description, simulate_fmu
-    from fmpy.simulation import instantiate_fmu
+    from hydromech.host import FmuHost
     rss0 = _rss()[0]
     out = dict(case=case, wall={})
     for dt in (1e-3, 1e-2):
@@ -152,20 +151,19 @@ def work_simulate(case, fmu, kinds, reps=2):
                                    output=["x_piston", "F_loadcell"], fast=fast)
                 best = min(best, time.perf_counter() - t0)
             out["wall"][f"{'fast' if fast else 'fmpy'} {dt * 1e3:g} ms"] = best
-    # statistics: fmpy's own loop on an instance we keep, so its counters can be read
-    md = read_model_description(fmu)
-    unzipdir = extract(fmu)
-    inst = instantiate_fmu(unzipdir, md, "CoSimulation")
-    simulate_fmu(unzipdir, stop_time=SPAN, input=reference_input(1e-3), output_interval=1e-3,
-                 output=["x_piston"], fmu_instance=inst, model_description=md)
-    stats = [ctypes.c_long() for _ in range(3)]
-    get = inst.dll.hm_get_stats
-    get.argtypes = [ctypes.c_void_p] + [ctypes.POINTER(ctypes.c_long)] * 3
-    get(inst.component, *[ctypes.byref(s) for s in stats])
-    counts = (ctypes.c_long * max(len(kinds), 1))()
-    inst.dll.hm_get_event_counts.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int]
-    inst.dll.hm_get_event_counts(inst.component, counts, len(kinds))
-    inst.freeInstance()
+    # statistics: fmpy's own loop on the one host layer's instance, kept open so that its
+    # counters can be read (the host frees it and removes its folder)
+    with FmuHost(fmu, "CoSimulation", name="benchmark") as host:
+        hydromech.simulate(fmu, stop_time=SPAN, input=reference_input(1e-3),
+                           output_interval=1e-3, output=["x_piston"], host=host)
+        inst = host.fmu
+        stats = [ctypes.c_long() for _ in range(3)]
+        get = inst.dll.hm_get_stats
+        get.argtypes = [ctypes.c_void_p] + [ctypes.POINTER(ctypes.c_long)] * 3
+        get(inst.component, *[ctypes.byref(s) for s in stats])
+        counts = (ctypes.c_long * max(len(kinds), 1))()
+        inst.dll.hm_get_event_counts.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int]
+        inst.dll.hm_get_event_counts(inst.component, counts, len(kinds))
     out["steps"], out["rejected"], out["events"] = (s.value for s in stats)
     out["flips"] = {}
     for k, n in zip(kinds, counts):
