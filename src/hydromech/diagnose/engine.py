@@ -698,22 +698,16 @@ def _accept(session, setup, model: _Model, c: Candidate, r: fitting.FitResult, v
 
 def _whole_record(new: _Model, old: _Model) -> tuple[float, float, dict]:
     """(old SSE, new SSE, {channel: (old NRMSE, new NRMSE)}) over the whole record, both
-    seen in the new model's band.  On a chattering model the SSEs are those of the
-    comparison the effect was chosen in (the old model's band and band powers, the new
-    model with its own irreducible error, see fitting.sse): a recalibration whose tolerance
-    runs stay coherent further up moves the time-domain band into the chatter, where the
-    new model cannot follow a recording of the same physics either."""
+    seen in the new model's band.  (Judging a chattering model's gate in the comparison the
+    effect was chosen in, the new model with its own error, was tried and let a friction
+    refit that worsens x_piston, p_A and p_B over the whole record through on the play case:
+    the gate stays in the new model's own calibrated comparison.)"""
     p = new.problem
     every = np.ones(p.grid.size, bool)
     a, b = old.comp.raw, new.comp.raw
     na, nb = fitting.nrmse_by_channel(p, a, every), fitting.nrmse_by_channel(p, b, every)
-    per_channel = {ch: (na[ch], nb[ch]) for ch in p.outputs}
-    if fitting.is_chaotic(old.problem):
-        q = old.problem
-        own = fitting.own_sigma(replace(q, fmu=new.fmu), {}, q.grid[-1])
-        return (fitting.sse(q, a, every),
-                fitting.sse(fitting.with_own_sigma(q, own), b, every), per_channel)
-    return fitting.sse(p, a, every), fitting.sse(p, b, every), per_channel
+    return (fitting.sse(p, a, every), fitting.sse(p, b, every),
+            {ch: (na[ch], nb[ch]) for ch in p.outputs})
 
 
 def _round(session, setup, ctx, model: _Model, allowed, tried, k, progress, log):
