@@ -149,3 +149,41 @@ def test_candidate_models_with_recorded_tables_compile_in_the_workers(tmp_path):
     y = [hydromech.simulate(f, stop_time=1.0, output=["y"], output_interval=0.01)["y"]
          for f in (built["a"], here)]
     assert np.max(np.abs(y[0] - y[1])) <= 1e-12
+
+
+def _fake_fit(key, sse, value, at_bound=()):
+    from hydromech.diagnose.candidates import Candidate, FitParam
+    from hydromech.diagnose.fitting import FitResult
+    c = Candidate("parameter", key, key, [FitParam(f"{key}.a", 0.1, 10.0, 1.0)], None,
+                  lambda v: v)
+    return FitResult(c.key, {f"{key}.a": value}, sse, sse, {}, {f"{key}.a": 0.01},
+                     at_bound=list(at_bound)), c
+
+
+def test_the_whole_record_gate_leaves_a_round_to_the_runners_up_in_criterion_order():
+    """The queue a round asks: the winner, then every other fit with its principal parameter
+    off its bounds, by criterion; the first the whole record accepts is the round's effect,
+    and a fit missing the gain bar ends the round (every later one gains less)."""
+    from hydromech.diagnose import engine
+    fits = [_fake_fit("a", 100.0, 2.0), _fake_fit("b", 101.0, 3.0),
+            _fake_fit("c", 100.5, 10.0, at_bound=["c.a"]), _fake_fit("d", 150.0, 4.0)]
+    results = {c.key: r for r, c in fits}
+    choice = engine._choose(results, [c for _, c in fits], 1000, 1.0, [])
+    assert [c.component for _, c in choice.queue] == ["a", "b", "d"]   # c is pinned
+
+    asked = []
+
+    def gate(verdicts):
+        def attempt(r, c):
+            asked.append(c.component)
+            why = verdicts[c.component]
+            return (None if why else f"model+{c.component}"), f"effect {c.component}", why
+        return attempt
+
+    new, effect, lost = engine._first_passing(
+        choice.queue, gate({"a": "whole record", "b": "", "d": ""}))
+    assert (new, effect, lost, asked) == ("model+b", "effect b", ["effect a"], ["a", "b"])
+    asked.clear()
+    new, effect, lost = engine._first_passing(
+        choice.queue, gate({"a": "gain", "b": "", "d": ""}))
+    assert (new, effect, lost, asked) == (None, None, ["effect a"], ["a"])

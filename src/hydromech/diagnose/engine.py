@@ -54,6 +54,7 @@ BAND_CHANGE = 1.25          # refit when an improved model's band changes by thi
 SIGNAL_TO_NOISE = 10.0      # the fit band ends where the record's PSD nears its noise floor
 N_FIT = 4                   # candidates fitted after screening, per round
 CHAOS_Z = 3.0               # standard deviations of the chaos' own SSE spread a gain must pass
+ALTERNATES = 2              # runners-up tried when the whole record rejects the round's best
 VERDICTS = ("consistent", "explained", "improved", "unexplained")
 
 
@@ -625,6 +626,9 @@ class _Choice:
     close: list                     # [(FitResult, Candidate)] the data cannot tell apart
     ranked: list                    # every valid fit, best judged SSE first
     reason: str = ""                # why nothing was chosen
+    #: the winner, then the other fits whose principal parameter is off its bounds, best
+    #: criterion first: the order in which the whole-record gate is asked
+    queue: list = field(default_factory=list)
 
 
 def _choose(results, cands, n_valid, ratio, log) -> _Choice:
@@ -662,7 +666,9 @@ def _choose(results, cands, n_valid, ratio, log) -> _Choice:
         return _Choice(None, close, ranked, "the best fits end on a bound of their range "
                        f"({', '.join(c.key for _, c in close)})")
     winner = min(eligible, key=lambda rc: (_pinned(rc[0]), rc[1].complexity, bic(rc)))
-    return _Choice(winner, close, ranked)
+    rest = sorted((rc for rc in ranked if rc is not winner
+                   and rc[1].params[0].name not in rc[0].at_bound), key=bic)
+    return _Choice(winner, close, ranked, queue=[winner] + rest)
 
 
 def _accept(session, setup, model: _Model, c: Candidate, r: fitting.FitResult, variant,
@@ -745,16 +751,47 @@ def _round(session, setup, ctx, model: _Model, allowed, tried, k, progress, log)
             e.reason = choice.reason
         log.append(f"round {k}: nothing chosen: {choice.reason}")
         return None, None, rejected
-    r, c = choice.winner
+    labels = iter(("best",) + ("next",) * ALTERNATES)
+    new, effect, lost = _first_passing(
+        choice.queue[:1 + ALTERNATES],
+        lambda r, c: _try(session, setup, model, choice, r, c, sse_cur, n_valid, ratio,
+                          variants[c.key], k, log, next(labels)))
+    done = {(e.component, e.effect) for e in lost + ([effect] if effect else [])}
+    rejected = [e for e in rejected if (e.component, e.effect) not in done]
+    for e in rejected:
+        e.reason = ("explains the judged blocks less well than the chosen effect" if new
+                    else "explains the judged blocks less well than "
+                         f"{choice.queue[0][1].key}, which was rejected")
+    return new, effect, lost + rejected
+
+
+def _first_passing(queue, attempt):
+    """(new model, Effect, [rejected Effects]) of the first (FitResult, Candidate) of
+    ``queue`` that ``attempt`` accepts, or (None, None, rejected).  A fit rejected because it
+    worsens the whole record leaves the round to the next one (a runner-up within the
+    criterion's reach may be the effect the best one imitated on the judged blocks); one
+    that misses the gain bars ends it, since every later one gains less."""
+    lost = []
+    for r, c in queue:
+        new, effect, why = attempt(r, c)
+        if new is not None:
+            return new, effect, lost
+        lost.append(effect)
+        if why != "whole record":
+            break
+    return None, None, lost
+
+
+def _try(session, setup, model: _Model, choice: _Choice, r, c: Candidate, sse_cur, n_valid,
+         ratio, variant, k, log, label="best"):
+    """Ask the bars of one round of a fitted candidate: (new model, Effect, '') when it is
+    accepted, else (None, Effect with its reason, 'gain' or 'whole record')."""
     gain = 1 - r.sse_valid / sse_cur
     crit_old = fitting.criterion(sse_cur, n_valid, 0, ratio)
     crit_new = fitting.criterion(r.sse_valid, n_valid, len(c.params) + c.complexity, ratio)
-    log.append(f"round {k}: best {c.key} judged SSE {sse_cur:.4g} -> {r.sse_valid:.4g} "
+    log.append(f"round {k}: {label} {c.key} judged SSE {sse_cur:.4g} -> {r.sse_valid:.4g} "
                f"(gain {gain:.1%}), criterion {crit_old:.1f} -> {crit_new:.1f}")
     alts = [_effect(cc, rr).brief() for rr, cc in choice.close if cc is not c]
-    rejected = [e for e in rejected if e.component != c.component or e.effect != c.effect]
-    for e in rejected:
-        e.reason = "explains the judged blocks less well than the chosen effect"
     effect = _effect(c, r, k)
     effect.alternatives = alts
     # two realisations of chaos differ by sqrt(2) times the spread of one
@@ -766,9 +803,9 @@ def _round(session, setup, ctx, model: _Model, allowed, tried, k, progress, log)
                          f"its gain ({sse_cur - r.sse_valid:.4g}) is within what the model's "
                          f"chaos alone changes ({chaos_bar:.4g})")
         log.append(f"  {c.key}: {effect.reason}")
-        return None, None, [effect] + rejected
+        return None, effect, "gain"
     t3 = _time.perf_counter()
-    new, r = _accept(session, setup, model, c, r, variants[c.key], k, log)
+    new, r = _accept(session, setup, model, c, r, variant, k, log)
     log.append(f"  accepting {c.key} (recalibrate, polish, bake, recompile): "
                f"{_time.perf_counter() - t3:.0f} s")
     old_sse, new_sse, per_channel = _whole_record(new, model)
@@ -778,8 +815,8 @@ def _round(session, setup, ctx, model: _Model, allowed, tried, k, progress, log)
         effect.reason = (f"worse on the whole record (SSE {old_sse:.4g} -> {new_sse:.4g}) "
                          "although better on the judged blocks")
         log.append(f"  {c.key}: {effect.reason}")
-        return None, None, [effect] + rejected
-    return new, effect, rejected
+        return None, effect, "whole record"
+    return new, effect, ""
 
 
 # ---- the driver -------------------------------------------------------------------------------
