@@ -399,16 +399,9 @@ def _linearise_file(path, inputs, outputs, start_values, t, states, method, fd_s
                                               local_rows, u_vrs, x0, nominal_x, u0,
                                               nominal_u, fd_step)
         else:
-            ses = _Session(md, path, start_values, t, states, x_vrs)
-            try:
-                local = _finite_differences(ses, [v.valueReference for v in local_rows],
-                                            x0, nominal_x, u_vrs, u0, nominal_u, fd_step)
-            except Exception as exc:
-                if _is_fmi_error(exc):
-                    raise ses.error(exc, "finite differences of local variables") from exc
-                raise
-            finally:
-                ses.close()
+            local = _local_differences(md, path, start_values, t, states, x_vrs,
+                                       [v.valueReference for v in local_rows], x0, nominal_x,
+                                       u_vrs, u0, nominal_u, fd_step)
 
     nx, nu = len(x_vrs), len(u_vrs)
     A, B = AB_C[:nx, :nx], AB_C[:nx, nx:]
@@ -492,10 +485,18 @@ def _local_rows(md, path, start_values, t, states, x_vrs, rows, u_vrs, x0, nomin
         ses.failed = True                   # refused: the instance may be in the error state
     finally:
         ses.close()
+    return _local_differences(md, path, start_values, t, states, x_vrs, unknowns, x0,
+                              nominal_x, u_vrs, u0, nominal_u, fd_step), "fd"
+
+
+def _local_differences(md, path, start_values, t, states, x_vrs, unknowns, x0, nominal_x,
+                       u_vrs, u0, nominal_u, fd_step):
+    """Finite differences of the variables ``unknowns`` (value references) on a session of
+    their own, an FMI error named as such."""
     ses = _Session(md, path, start_values, t, states, x_vrs)
     try:
         return _finite_differences(ses, unknowns, x0, nominal_x, u_vrs, u0, nominal_u,
-                                   fd_step), "fd"
+                                   fd_step)
     except Exception as exc:
         if _is_fmi_error(exc):
             raise ses.error(exc, "finite differences of local variables") from exc

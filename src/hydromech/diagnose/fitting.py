@@ -249,27 +249,44 @@ def screen(problem: Problem, cand: Candidate) -> tuple[float, np.ndarray]:
     coordinates).  The points: the candidate's guess, one Gauss-Newton step from it (finds a
     smooth effect such as a gain or a parameter wherever it lies in its range), and two points
     across the range of the first parameter (finds a rough one such as play)."""
+    s, x, _ = _screen_points(problem, cand)
+    return s, x
+
+
+def _screen_points(problem: Problem, cand: Candidate):
+    """:func:`screen`'s search: (best SSE, best start, the raw run there)."""
     x0 = np.array([p.to_unit(p.initial) for p in cand.params])
     lo = np.array([p.to_unit(p.lower) for p in cand.params])
     hi = np.array([p.to_unit(p.upper) for p in cand.params])
     stop = problem.grid[problem.train][-1]
 
     def resid(x):
-        return residuals(problem, simulate(problem, _values(cand, x), stop), problem.train)
+        raw = simulate(problem, _values(cand, x), stop)
+        return residuals(problem, raw, problem.train), raw
 
     def cost(r):
         with np.errstate(over="ignore"):
             return float(np.sum(r**2)) if r is not None else float("inf")
 
-    r0 = resid(x0)
-    best = (cost(r0), x0)
+    r0, raw0 = resid(x0)
+    best = (cost(r0), x0, raw0)
+
+    def consider(x):
+        nonlocal best
+        r, raw = resid(x)
+        c = cost(r)
+        if c < best[0]:
+            best = (c, x, raw)
+            return True
+        return False
+
     if r0 is not None:
         h = 0.02 * (hi - lo)
         cols = []
         for i in range(x0.size):
             xi = x0.copy()
             xi[i] = xi[i] + h[i] if xi[i] + h[i] <= hi[i] else xi[i] - h[i]
-            ri = resid(xi)
+            ri, _ = resid(xi)
             if ri is None or ri.size != r0.size:
                 cols = None
                 break
@@ -277,17 +294,11 @@ def screen(problem: Problem, cand: Candidate) -> tuple[float, np.ndarray]:
         if cols:
             step = np.linalg.lstsq(np.column_stack(cols), -r0, rcond=None)[0]
             for f in (1.0, 0.5):
-                x = np.clip(x0 + f * step, lo, hi)
-                c = cost(resid(x))
-                if c < best[0]:
-                    best = (c, x)
+                if consider(np.clip(x0 + f * step, lo, hi)):
                     break
     grid = (np.arange(1, 12) / 12) if getattr(cand, "rough", False) else (0.25, 0.75)
     for f in grid:
-        x = np.r_[lo[0] + f * (hi[0] - lo[0]), x0[1:]]
-        c = cost(resid(x))
-        if c < best[0]:
-            best = (c, x)
+        consider(np.r_[lo[0] + f * (hi[0] - lo[0]), x0[1:]])
     return best
 
 
@@ -295,15 +306,15 @@ def screen_own(problem: Problem, cand: Candidate) -> tuple[float, np.ndarray, ob
     """:func:`screen`, and on a chaotic problem the candidate judged with its own chaos
     (:func:`own_sigma` at its best start, the SSE there with :func:`sse`'s log term): returns
     (SSE, start, own sigma or None)."""
-    s, x = screen(problem, cand)
+    s, x, raw = _screen_points(problem, cand)
     if not is_chaotic(problem) or x is None or not np.isfinite(s):
         return s, x, None
     stop = problem.grid[problem.train][-1]
-    own = own_sigma(problem, _values(cand, x), stop)
+    own = own_sigma(problem, _values(cand, x), stop, raw)
     p = with_own_sigma(problem, own)
     if p is problem:
         return s, x, None
-    s_own = sse(p, simulate(p, _values(cand, x), stop), problem.train)
+    s_own = sse(p, raw, problem.train)
     return (s_own, x, p.sigma) if s_own < s else (s, x, None)
 
 
