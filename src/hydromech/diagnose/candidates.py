@@ -945,14 +945,20 @@ def _refit_friction(f, F, Fv_range, sig, units):
             F_v=q["F_v"], c_v=q["c_v"], v_th=q["v_th"]))
         return s
     Fs = max(p["F_s"], p["F_c"])
+    # every level of each direction and the viscous term are free: a friction that differs
+    # between the directions differs in its breakaway too, and held at the model's
+    # breakaway or viscous term the asymmetric friction cannot reach the truth it stands for
     out.append(Candidate(
         "friction_asymmetric", n, f"friction of '{n}' differs between the two sliding "
         "directions",
         [FitParam(f"{n}.F_c_pos", *_levels(F, p["F_c"]), limit=(0.0, INF)),
-         FitParam(f"{n}.F_c_neg", *_levels(F, p["F_c"]), limit=(0.0, INF))], build_asym,
-        lambda v, n=n: {"coulomb_pos": v[f"{n}.F_c_pos"], "coulomb_neg": v[f"{n}.F_c_neg"]},
-        sig, units, fixed={f"{n}.F_s_pos": Fs, f"{n}.F_s_neg": Fs},
-        equal_when_simpler=(f"{n}.F_c_pos", f"{n}.F_c_neg")))
+         FitParam(f"{n}.F_c_neg", *_levels(F, p["F_c"]), limit=(0.0, INF)),
+         FitParam(f"{n}.F_s_pos", *_levels(F, Fs), limit=(0.0, INF)),
+         FitParam(f"{n}.F_s_neg", *_levels(F, Fs), limit=(0.0, INF)), fv], build_asym,
+        lambda v, n=n: {"coulomb_pos": v[f"{n}.F_c_pos"], "coulomb_neg": v[f"{n}.F_c_neg"],
+                        "breakaway_pos": v[f"{n}.F_s_pos"],
+                        "breakaway_neg": v[f"{n}.F_s_neg"], "viscous": v[f"{n}.F_v"]},
+        sig, units, equal_when_simpler=(f"{n}.F_c_pos", f"{n}.F_c_neg")))
     return out
 
 
