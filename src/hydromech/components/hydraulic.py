@@ -338,15 +338,17 @@ class ServoValve4Way(Component):
             self.variable(f"q_{k}", "m3/s", f"flow through land {k[0]} -> {k[1]}", nominal=1e-4)
             for k in ("PA", "AT", "PB", "BT"))
 
+    def land_flow(self, area, dp):
+        """Flow [m3/s] through one land of opening area [m2] under the drop dp [Pa]: the
+        regularised turbulent orifice law (subclasses add to it)."""
+        return turbulent_flow(self.C_d, area, self.rho, dp, self.dp_lam)
+
     def equations(self):
         w = 2 * pi * self.f_v
         p_P, p_T, p_A, p_B = self.port_P.p, self.port_T.p, self.port_A.p, self.port_B.p
         A_plus = self.A_port * Max(self.x_v, 0) + self.A_leak    # lands P->A, B->T
         A_minus = self.A_port * Max(-self.x_v, 0) + self.A_leak  # lands P->B, A->T
-
-        def q(area, dp):
-            return turbulent_flow(self.C_d, area, self.rho, dp, self.dp_lam)
-
+        q = self.land_flow
         return [Eq(self.x_cmd, saturate(self.K_v * self.u.v, -1, 1)),
                 Eq(self.der(self.x_v), self.v_v),
                 Eq(self.der(self.v_v) / w**2 + 2 * self.D_v * self.v_v / w + self.x_v, self.x_cmd),

@@ -354,14 +354,22 @@ class Play(TwoFlange):
         self.v_rel = self.variable("v_rel", "m/s", "relative velocity", nominal=1e-2)
 
     def equations(self):
-        s, v, half = self.s_rel, self.v_rel, self.g / 2
-        stretched = self.K * (s - half) + self.D * v
-        compressed = self.K * (s + half) + self.D * v
-        if not self._pulls:
-            stretched, compressed = Max(stretched, 0), Min(compressed, 0)
         return super().equations() + [
             Eq(self.v_rel, self.der(self.s_rel)),
-            Eq(self.f, Piecewise((stretched, s >= half), (compressed, s <= -half), (0, True)))]
+            Eq(self.f, gap_force(self.s_rel, self.v_rel, self.g / 2, self.K, self.D,
+                                 self._pulls))]
+
+
+def gap_force(s, v, half, K, D, damping_pulls=True):
+    """Contact force of a gap of half width ``half`` (the law of Play, also used for the
+    rotational backlash): K (s - half) + D v for s >= half, K (s + half) + D v for
+    s <= -half, 0 in between; with damping_pulls=False each contact force is limited to its
+    pushing sign (Modelica's ElastoGap)."""
+    stretched = K * (s - half) + D * v
+    compressed = K * (s + half) + D * v
+    if not damping_pulls:
+        stretched, compressed = Max(stretched, 0), Min(compressed, 0)
+    return Piecewise((stretched, s >= half), (compressed, s <= -half), (0, True))
 
 
 def stop_force(s, v, s_min, s_max, K, D):
