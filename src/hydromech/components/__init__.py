@@ -1,6 +1,6 @@
-"""Component library: hydraulic (with power_unit and line), translational, rotational,
+"""Component library: hydraulic (with power_unit, valves and line), translational, rotational,
 structure and signal components."""
-from . import hydraulic, line, power_unit, rotational, signal, structure, translational
+from . import hydraulic, line, power_unit, rotational, signal, structure, translational, valves
 
 __all__ = ["hydraulic", "line", "power_unit", "rotational", "signal", "structure",
-           "translational"]
+           "translational", "valves"]
