@@ -27,6 +27,19 @@ from .tables import table_c, tables_used
 
 RTOL = sp.Symbol("solver.rtol", real=True)
 DEFAULT_RTOL = 1e-6
+#: the Co-Simulation solver's real-time settings (runtime/solver.c), found by name at run time
+MAX_STEP = sp.Symbol("solver.max_step", real=True)
+FIXED_STEP = sp.Symbol("solver.fixed_step", real=True)
+#: the solver's own parameters, in layout order: symbol -> (start, min, max, unit, description)
+SOLVER_PARAMS = {
+    RTOL: (DEFAULT_RTOL, 1e-14, 1e-1, "", "relative tolerance of the embedded Co-Simulation "
+           "solver"),
+    MAX_STEP: (0.0, 0.0, None, "s", "largest step of the embedded Co-Simulation solver's "
+               "adaptive steps (0: unlimited)"),
+    FIXED_STEP: (0.0, 0.0, None, "s", "real-time mode of the embedded Co-Simulation solver: "
+                 "each fmi2DoStep takes ceil(h / fixed_step) equal Rodas4 steps without error "
+                 "control, so its cost is bounded (0: off, adaptive steps)"),
+}
 NEWTON_MAX_ITER = 50
 
 
@@ -82,7 +95,8 @@ def layout(model: CompiledModel) -> Layout:
     lay = Layout()
     for p in model.params:
         lay.add(p, "parameter")
-    lay.add(RTOL, "parameter")
+    for sym in SOLVER_PARAMS:
+        lay.add(sym, "parameter")
     for x in model.states:
         lay.add(x, "state")
     for x in model.states:
@@ -317,7 +331,7 @@ def generate(model: CompiledModel, jacobian: str = "auto") -> ModelInfo:
     names[time] = "t"
     for k in range(len(model.indicators)):
         names[sp.Symbol(f"__mode_{k}", real=True)] = f"((double)modes[{k}])"
-    known = set(model.params) | set(model.states) | set(model.inputs) | {RTOL}
+    known = set(model.params) | set(model.states) | set(model.inputs) | set(SOLVER_PARAMS)
     levels = _levels(model, known)
     # hm_jacobian: unrolled forward mode (one expression per nonzero entry) unless that
     # expansion would be huge; then sparse tangent vectors (codegen/sparse_jacobian.py), the
@@ -394,7 +408,7 @@ def _time_events(model, em, tables) -> list[str]:
     indicators a t + c(p) (a Step's t0: t - t0), and the breakpoints of linear and hold tables
     read at a t + b(p), a > 0 (TablePlayback: t - t0), where a value or a slope jumps.  Cosine
     tables are smooth and give none."""
-    params = set(model.params) | {RTOL}
+    params = set(model.params) | set(SOLVER_PARAMS)
     lines, seen = [], set()
 
     def time_affine(x):
@@ -603,11 +617,11 @@ def _model_info(model, lay, deps) -> ModelInfo:
                                         "tunable" if sym in tunable else "fixed", "exact",
                                         p.value, p.unit, p.description, p.min, p.max))
             continue
-        if sym is RTOL:
+        if sym in SOLVER_PARAMS:
             # read by the embedded solver at the start of every fmi2DoStep
+            start, lo, hi, unit, text = SOLVER_PARAMS[sym]
             svars.append(ScalarVariable(sym.name, lay.vr[sym], "parameter", "tunable", "exact",
-                                        DEFAULT_RTOL, "", "relative tolerance of the embedded "
-                                        "Co-Simulation solver", 1e-14, 1e-1))
+                                        start, unit, text, lo, hi))
             continue
         info: VarInfo = model.var_info.get(sym) or VarInfo(sym)
         if kind == "state":
@@ -694,8 +708,8 @@ def _render(model, lay, info, eval_body, z_body, jac_body, max_work, tables,
     for s in lay.order:
         if s in model.params:
             start.append(model.params[s].value)
-        elif s is RTOL:
-            start.append(DEFAULT_RTOL)
+        elif s in SOLVER_PARAMS:
+            start.append(SOLVER_PARAMS[s][0])
         elif lay.kind[s] == "derivative":
             start.append(0.0)
         else:
@@ -709,8 +723,9 @@ def _render(model, lay, info, eval_body, z_body, jac_body, max_work, tables,
     pmin, pmax = [], []
     for s in params:
         p = model.params.get(s)
-        if p is None:    # solver.rtol
-            pmin.append(1e-14), pmax.append(1e-1)
+        if p is None:    # solver.rtol, solver.max_step, solver.fixed_step
+            lo, hi = SOLVER_PARAMS[s][1:3]
+            pmin.append(lo), pmax.append(math.inf if hi is None else hi)
             continue
         # the FMU checks the closed range of modelDescription.xml; an excluded bound itself
         # (a zero mass) is refused at build time in Python and gives a non-finite derivative

@@ -1066,6 +1066,23 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
                inst->stop_time);
         return fmi2Error;
     }
+    /* The real-time settings (solver.max_step, solver.fixed_step): their ranges were checked
+     * when they were set, but an FMU state restored from bytes is not; a bad value is the
+     * caller's error, before any work, and the instance stays as it was. */
+    {
+        double max_step, fixed_step;
+        char why[256];
+        if (hm_solver_settings(inst, &max_step, &fixed_step, why, sizeof why) != HM_OK) {
+            hm_log(inst, fmi2Error, HM_LOG_ERROR, "fmi2DoStep: %s", why);
+            return fmi2Error;
+        }
+        if (fixed_step > 0.0 && ceil(h / fixed_step - 1e-9) > (double)HM_MAX_FIXED_STEPS) {
+            hm_log(inst, fmi2Error, HM_LOG_ERROR, "fmi2DoStep: parameter solver.fixed_step = %g s "
+                   "would take %.0f steps over the communication step of %g s (at most %ld)",
+                   fixed_step, ceil(h / fixed_step - 1e-9), h, (long)HM_MAX_FIXED_STEPS);
+            return fmi2Error;
+        }
+    }
     inst->time = tc;
     if (hm_solver_integrate(inst, tc + h) != HM_OK
         || hm_check_bounds(inst, inst->time) != HM_OK) {

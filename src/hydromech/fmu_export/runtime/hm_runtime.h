@@ -107,6 +107,10 @@ typedef struct {
     hm_solver  sol;
     hm_stats   stats;
     double     last_successful_time;
+    /* r[] indices of the optional solver parameters solver.max_step and solver.fixed_step,
+     * found by name in hm_names[] at instantiation (a model without them: -1, adaptive steps
+     * without a limit), so that hand-written models need not declare them. */
+    int        vr_max_step, vr_fixed_step;
     char       err[1024];        /* why the last failing helper failed */
 } hm_instance;
 
@@ -151,12 +155,21 @@ int  hm_mode_mismatch(hm_instance *inst, const double *z);
  * of the current r[] is outside its declared range. */
 int  hm_check_bounds(hm_instance *inst, double t);
 double hm_rtol(const hm_instance *inst);
+/* The real-time settings of the Co-Simulation solver [s]: *max_step (0: unlimited) and
+ * *fixed_step (0: off) from the parameters solver.max_step and solver.fixed_step (0 when the
+ * model has none).  HM_FAIL, with why (why_size bytes) naming the parameter, when a value is
+ * not finite or negative. */
+int  hm_solver_settings(const hm_instance *inst, double *max_step, double *fixed_step,
+                        char *why, size_t why_size);
 
 /* solver.c */
+#define HM_MAX_FIXED_STEPS 500000L   /* fixed steps within one fmi2DoStep (solver.fixed_step) */
 int  hm_solver_alloc(hm_instance *inst);
 void hm_solver_free(hm_instance *inst);
 /* Integrate from inst->time to t_end with inputs held; on HM_FAIL inst->time/r[] hold the last
- * successful point and inst->err says why. */
+ * successful point and inst->err says why.  With solver.fixed_step > 0: ceil(span / fixed_step)
+ * equal steps without error control (the real-time mode); else adaptive steps, at most
+ * solver.max_step long when that is > 0.  The settings must have passed hm_solver_settings. */
 int  hm_solver_integrate(hm_instance *inst, double t_end);
 
 /* introspect.c: exports for Python (ctypes), outside the FMI API. */

@@ -132,6 +132,13 @@ hm_instance *hm_instance_new(fmi2String name, fmi2Type type, const fmi2CallbackF
         return NULL;
     }
     memcpy(inst->name, name, len + 1);
+    inst->vr_max_step = inst->vr_fixed_step = -1;
+    for (i = 0; i < hm_n_params; i++) {
+        int vr = hm_params[i];
+        if (vr < 0 || vr >= hm_n_reals || !hm_names[vr]) continue;
+        if (strcmp(hm_names[vr], "solver.max_step") == 0) inst->vr_max_step = vr;
+        if (strcmp(hm_names[vr], "solver.fixed_step") == 0) inst->vr_fixed_step = vr;
+    }
     inst->magic = HM_MAGIC;
     inst->logging_on = logging_on ? 1 : 0;
     for (i = 0; i < HM_N_LOG; i++) inst->log_on[i] = 1;
@@ -304,4 +311,28 @@ double hm_rtol(const hm_instance *inst)
     if (!(rtol > 0.0) || !isfinite(rtol)) rtol = 1e-6;
     if (rtol < 1e-14) rtol = 1e-14;   /* below this the error test only measures round-off */
     return rtol;
+}
+
+/* One step-size setting [s]: 0 when the model lacks it; HM_FAIL when not finite or negative. */
+static int step_setting(const hm_instance *inst, int vr, const char *what, double *out,
+                        char *why, size_t why_size)
+{
+    double v = (vr >= 0 && vr < hm_n_reals) ? inst->r[vr] : 0.0;
+    *out = 0.0;
+    if (!isfinite(v) || v < 0.0) {
+        snprintf(why, why_size, "parameter %s = %g s is invalid: it must be a finite step "
+                 "size >= 0 s (0: %s)", vr >= 0 ? hm_names[vr] : "?", v, what);
+        return HM_FAIL;
+    }
+    *out = v;
+    return HM_OK;
+}
+
+int hm_solver_settings(const hm_instance *inst, double *max_step, double *fixed_step,
+                       char *why, size_t why_size)
+{
+    if (step_setting(inst, inst->vr_max_step, "unlimited", max_step, why, why_size) != HM_OK)
+        return HM_FAIL;
+    return step_setting(inst, inst->vr_fixed_step, "off, adaptive steps", fixed_step, why,
+                        why_size);
 }

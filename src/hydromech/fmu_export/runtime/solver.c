@@ -11,7 +11,18 @@
  * every accepted step the event indicators are evaluated at the new point; if one disagrees
  * with its mode, the earliest sign change is located on the cubic Hermite interpolant of the
  * step, the state is moved to just after it, the modes are updated, and the integration restarts
- * from there. */
+ * from there.
+ *
+ * Real-time mode (solver.fixed_step = hf > 0): a communication step of size H takes
+ * n = ceil(H / hf) equal Rodas4 steps of H / n, with no error test and no rejection: every step
+ * costs one Jacobian, one LU and six right-hand sides (Newton iterations exist only inside the
+ * model's implicit blocks, bounded there).  Events are still handled: a time event inside a
+ * fixed step ends a (shorter) step on it exactly; a state event is located on the step's
+ * interpolant as above, the modes switch there and the rest of the fixed step is one more
+ * step, so the grid is kept.  At most FIXED_MAX_EVENTS such splits per fixed step keep the cost
+ * bounded; past them an event is switched at the end of the fixed step (late, by < hf).
+ * A failed step (model evaluation, singular matrix, non-finite state) is not retried: the
+ * communication step fails.  solver.max_step (> 0) caps the adaptive steps. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -30,6 +41,7 @@
 #define MAX_ROOT_ITER 100
 #define H_FLOOR_REL   1e-14    /* smallest step relative to max(1, |t|) */
 #define T_TOL_REL     1e-12    /* event time tolerance relative to max(1, |t|) */
+#define FIXED_MAX_EVENTS 4     /* located events (state or time) per fixed step, real-time mode */
 
 /* Rodas4 coefficients in the W-transformed form of rodas.f: stage i solves
  *   E k_i = f(t + c_i h, y0 + sum_j A_ij k_j) + sum_j (C_ij / h) k_j + d_i h df/dt.
@@ -447,12 +459,152 @@ static int fail_at(hm_instance *inst, double t, const char *why)
     return HM_FAIL;
 }
 
+/* End of a successful integration at t (t_end within round-off): r[] evaluated exactly at
+ * t_end and fully checked, the instance's time t_end. */
+static int land(hm_instance *inst, double t, double t_end)
+{
+    char tmp[sizeof inst->err];
+    put_state(inst, t_end, inst->sol.y0);
+    if (hm_evaluate(inst, t_end, 1) != HM_OK) {
+        snprintf(tmp, sizeof tmp, "%s", inst->err);
+        return fail_at(inst, t, tmp);
+    }
+    inst->time = t_end;
+    return HM_OK;
+}
+
+/* After an event at t (r[] evaluated there with the new modes): restart from it. */
+static void restart_at(hm_instance *inst, double t)
+{
+    hm_solver *s = &inst->sol;
+    int i;
+    for (i = 0; i < hm_n_states; i++) {
+        s->y0[i] = inst->r[hm_states[i]];
+        s->f0[i] = inst->r[hm_ders[i]];
+    }
+    if (hm_n_events > 0) hm_event_indicators(&inst->ctx, t, inst->r, inst->modes, s->zlo);
+}
+
+/* The real-time mode (see the top of this file): from inst->time, where y0, f0, zlo and the
+ * Jacobian are those of the start point, to t_end in ceil((t_end - t) / hf) equal steps. */
+static int fixed_integrate(hm_instance *inst, double t_end, double hf, double rtol)
+{
+    hm_solver *s = &inst->sol;
+    int nz = hm_n_events, changed, need_jac = 0, worst = 0;
+    double t0 = inst->time, t = t0, err = 0.0, *swap;
+    double span = t_end - t0, hs;
+    long n = (long)ceil(span / hf - 1e-9), k;
+    char tmp[sizeof inst->err];
+
+    if (n < 1) n = 1;
+    hs = span / (double)n;
+    for (k = 1; k <= n; k++) {
+        double tk = (k == n) ? t_end : t0 + (double)k * hs;   /* the grid point */
+        double floor_k = H_FLOOR_REL * dmax(1.0, fabs(tk));
+        int splits = 0;
+
+        while (tk - t > floor_k) {
+            double target = tk, t_te = hm_next_time_event(inst->r, t), t_event;
+            int at_time_event = 0;
+
+            if (splits < FIXED_MAX_EVENTS && t_te <= tk) {
+                if (t_te - t <= H_FLOOR_REL * dmax(1.0, fabs(t))) {
+                    /* a time event within round-off of t: switch the modes, state unchanged */
+                    t = t_te;
+                    put_state(inst, t, s->y0);
+                    if (update_modes(inst, t, &changed) != HM_OK) {
+                        snprintf(tmp, sizeof tmp, "%s", inst->err);
+                        return fail_at(inst, t, tmp);
+                    }
+                    if (changed) inst->stats.events++;
+                    restart_at(inst, t);
+                    need_jac = 1;
+                    splits++;
+                    continue;
+                }
+                target = t_te;
+                at_time_event = 1;
+            }
+            if (need_jac) {
+                /* r[] is evaluated at (t, y0): after a step or an event */
+                if (jacobian(inst, t) != HM_OK) return fail_at(inst, t, inst->err);
+                need_jac = 0;
+            }
+            if (rodas_step(inst, t, target - t, rtol, &err, &worst) != HM_OK) {
+                snprintf(tmp, sizeof tmp, "fixed step from t = %.17g s to %.17g s failed (no "
+                         "retry in the real-time mode, solver.fixed_step = %g s): %.800s", t,
+                         target, hf, inst->err);
+                return fail_at(inst, t, tmp);
+            }
+            if (rhs(inst, target, s->y1, s->f1) != HM_OK) {
+                snprintf(tmp, sizeof tmp, "fixed step from t = %.17g s to %.17g s failed (no "
+                         "retry in the real-time mode, solver.fixed_step = %g s): %.800s", t,
+                         target, hf, inst->err);
+                return fail_at(inst, t, tmp);
+            }
+            if (hm_check_bounds(inst, target) != HM_OK) return fail_at(inst, t, inst->err);
+            inst->stats.steps++;
+            need_jac = 1;
+            if (at_time_event) {
+                /* landed on the time event: the modes switch here, exactly */
+                splits++;
+                if (update_modes(inst, target, &changed) != HM_OK) {
+                    snprintf(tmp, sizeof tmp, "%s", inst->err);
+                    return fail_at(inst, t, tmp);
+                }
+                if (changed) inst->stats.events++;
+                hm_log(inst, fmi2OK, HM_LOG_EVENTS, "time event at t = %.17g s", target);
+                t = target;
+                restart_at(inst, t);
+                continue;
+            }
+            if (nz > 0) hm_event_indicators(&inst->ctx, target, inst->r, inst->modes, s->zhi);
+            if (nz > 0 && changed_any(inst, s->zhi) && splits < FIXED_MAX_EVENTS) {
+                /* a state event inside the step: located, switched, the rest stepped next */
+                splits++;
+                if (locate_event(inst, t, target - t, &t_event) != HM_OK)
+                    return fail_at(inst, t, inst->err);
+                interpolate(s, hm_n_states, t, target - t, t_event, s->ytmp);
+                put_state(inst, t_event, s->ytmp);
+                if (update_modes(inst, t_event, &changed) != HM_OK) {
+                    snprintf(tmp, sizeof tmp, "%s", inst->err);
+                    return fail_at(inst, t, tmp);
+                }
+                if (changed) inst->stats.events++;
+                hm_log(inst, fmi2OK, HM_LOG_EVENTS, "state event at t = %.17g s", t_event);
+                t = t_event;
+                restart_at(inst, t);
+                continue;
+            }
+            t = target;
+            swap = s->y0; s->y0 = s->y1; s->y1 = swap;
+            swap = s->f0; s->f0 = s->f1; s->f1 = swap;
+            if (nz > 0 && changed_any(inst, s->zhi)) {
+                /* more events in this fixed step than FIXED_MAX_EVENTS: switched late, at its
+                 * end (r[] is evaluated at (t, y0) by rhs above) */
+                if (update_modes(inst, t, &changed) != HM_OK) {
+                    snprintf(tmp, sizeof tmp, "%s", inst->err);
+                    return fail_at(inst, t, tmp);
+                }
+                if (changed) inst->stats.events++;
+                hm_log(inst, fmi2OK, HM_LOG_EVENTS, "event switched at the end of the fixed "
+                       "step, t = %.17g s (more than %d in it)", t, FIXED_MAX_EVENTS);
+                restart_at(inst, t);
+            } else if (nz > 0) {
+                memcpy(s->zlo, s->zhi, (size_t)nz * sizeof(double));
+            }
+        }
+        t = tk;
+    }
+    return land(inst, t, t_end);
+}
+
 int hm_solver_integrate(hm_instance *inst, double t_end)
 {
     hm_solver *s = &inst->sol;
     int nx = hm_n_states, nz = hm_n_events;
     double t = inst->time, t_start = inst->time, rtol = hm_rtol(inst), h, err = 0.0;
-    double h_carry;
+    double h_carry, h_max = 0.0, h_fixed = 0.0;
     long steps = 0, events = 0;
     int rejects = 0, worst = 0, changed, need_jac = 1, i;
     char why[sizeof inst->err], tmp[sizeof inst->err];
@@ -483,6 +635,9 @@ int hm_solver_integrate(hm_instance *inst, double t_end)
     if (nz > 0) hm_event_indicators(&inst->ctx, t, inst->r, inst->modes, s->zlo);
     if (jacobian(inst, t) != HM_OK) return fail_at(inst, t, inst->err);
     need_jac = 0;
+    if (hm_solver_settings(inst, &h_max, &h_fixed, tmp, sizeof tmp) != HM_OK)
+        return fail_at(inst, t, tmp);   /* fmi2DoStep checked them: only a direct caller */
+    if (h_fixed > 0.0) return fixed_integrate(inst, t_end, h_fixed, rtol);
     h = s->h;
     if (!(h > 0.0) || !isfinite(h)) h = initial_step(inst, t, t_end - t, rtol);
     h_carry = h;
@@ -519,6 +674,7 @@ int hm_solver_integrate(hm_instance *inst, double t_end)
             if (jacobian(inst, t) != HM_OK) return fail_at(inst, t, inst->err);
             need_jac = 0;
         }
+        if (h_max > 0.0 && h > h_max) h = h_max;   /* solver.max_step */
         h_natural = h;
         if (t + 1.01 * h >= t_end) { h = remaining; last = 1; }   /* land exactly on t_end */
         /* ... or on a time event before it, known in advance (hm_next_time_event) */
@@ -636,11 +792,5 @@ int hm_solver_integrate(hm_instance *inst, double t_end)
      * the next interval, where it would start below the floor. */
     if (steps > 0) s->h = h_carry;
     /* Leave r[] evaluated exactly at t_end (t may differ from it by round-off) and fully checked. */
-    put_state(inst, t_end, s->y0);
-    if (hm_evaluate(inst, t_end, 1) != HM_OK) {
-        snprintf(tmp, sizeof tmp, "%s", inst->err);
-        return fail_at(inst, t, tmp);
-    }
-    inst->time = t_end;
-    return HM_OK;
+    return land(inst, t, t_end);
 }
