@@ -21,8 +21,11 @@
  * interpolant as above, the modes switch there and the rest of the fixed step is one more
  * step, so the grid is kept.  At most FIXED_MAX_EVENTS such splits per fixed step keep the cost
  * bounded; past them an event is switched at the end of the fixed step (late, by < hf).
- * A failed step (model evaluation, singular matrix, non-finite state) is not retried: the
- * communication step fails.  solver.max_step (> 0) caps the adaptive steps. */
+ * A step that fails outright (model evaluation, singular matrix, non-finite state, a
+ * declared range left; there is no error test to fail) is retried with half its size, at most FIXED_MAX_RETRIES times per
+ * fixed step, then the communication step fails.  A fixed step therefore costs at most
+ * 1 + FIXED_MAX_EVENTS + FIXED_MAX_RETRIES Rodas4 steps plus the root finding of its events.
+ * solver.max_step (> 0) caps the adaptive steps. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -42,6 +45,7 @@
 #define H_FLOOR_REL   1e-14    /* smallest step relative to max(1, |t|) */
 #define T_TOL_REL     1e-12    /* event time tolerance relative to max(1, |t|) */
 #define FIXED_MAX_EVENTS 4     /* located events (state or time) per fixed step, real-time mode */
+#define FIXED_MAX_RETRIES 3    /* halvings of a failed step per fixed step, real-time mode */
 
 /* Rodas4 coefficients in the W-transformed form of rodas.f: stage i solves
  *   E k_i = f(t + c_i h, y0 + sum_j A_ij k_j) + sum_j (C_ij / h) k_j + d_i h df/dt.
@@ -501,7 +505,7 @@ static int fixed_integrate(hm_instance *inst, double t_end, double hf, double rt
     for (k = 1; k <= n; k++) {
         double tk = (k == n) ? t_end : t0 + (double)k * hs;   /* the grid point */
         double floor_k = H_FLOOR_REL * dmax(1.0, fabs(tk));
-        int splits = 0;
+        int splits = 0, retries = 0;
 
         while (tk - t > floor_k) {
             double target = tk, t_te = hm_next_time_event(inst->r, t), t_event;
@@ -530,19 +534,26 @@ static int fixed_integrate(hm_instance *inst, double t_end, double hf, double rt
                 if (jacobian(inst, t) != HM_OK) return fail_at(inst, t, inst->err);
                 need_jac = 0;
             }
-            if (rodas_step(inst, t, target - t, rtol, &err, &worst) != HM_OK) {
-                snprintf(tmp, sizeof tmp, "fixed step from t = %.17g s to %.17g s failed (no "
-                         "retry in the real-time mode, solver.fixed_step = %g s): %.800s", t,
-                         target, hf, inst->err);
-                return fail_at(inst, t, tmp);
+            /* no error test; a step that fails outright (a model evaluation, a singular
+             * matrix, a non-finite state, a declared range left) is tried again with half
+             * the size, at most FIXED_MAX_RETRIES times per fixed step, the rest of it
+             * stepped next */
+            while (rodas_step(inst, t, target - t, rtol, &err, &worst) != HM_OK
+                   || rhs(inst, target, s->y1, s->f1) != HM_OK
+                   || hm_check_bounds(inst, target) != HM_OK) {
+                if (retries >= FIXED_MAX_RETRIES) {
+                    snprintf(tmp, sizeof tmp, "fixed step from t = %.17g s to %.17g s failed "
+                             "after %d halvings (real-time mode, solver.fixed_step = %g s): "
+                             "%.700s", t, target, FIXED_MAX_RETRIES, hf, inst->err);
+                    return fail_at(inst, t, tmp);
+                }
+                retries++;
+                inst->stats.rejected++;
+                hm_log(inst, fmi2OK, HM_LOG_SOLVER, "fixed step from t = %.17g s halved to "
+                       "%g s: %s", t, 0.5 * (target - t), inst->err);
+                target = t + 0.5 * (target - t);
+                at_time_event = 0;
             }
-            if (rhs(inst, target, s->y1, s->f1) != HM_OK) {
-                snprintf(tmp, sizeof tmp, "fixed step from t = %.17g s to %.17g s failed (no "
-                         "retry in the real-time mode, solver.fixed_step = %g s): %.800s", t,
-                         target, hf, inst->err);
-                return fail_at(inst, t, tmp);
-            }
-            if (hm_check_bounds(inst, target) != HM_OK) return fail_at(inst, t, inst->err);
             inst->stats.steps++;
             need_jac = 1;
             if (at_time_event) {
