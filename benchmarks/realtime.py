@@ -141,10 +141,12 @@ def measure(fmu: str, span: float, reps: int) -> list[dict]:
 
 
 def fmt_us(s: float) -> str:
+    """A wall time s [s] as microseconds below 10 ms, else milliseconds."""
     return f"{s * 1e6:.0f} us" if s < 1e-2 else f"{s * 1e3:.1f} ms"
 
 
 def main(argv=None):
+    """Build each case's FMU, measure it (measure) and print the table; returns 0."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--span", type=float, default=2.0, help="seconds of profile per run")
     ap.add_argument("--reps", type=int, default=3, help="repetitions of each timed run")

@@ -20,6 +20,9 @@
  *  - Every array is defined even when its count is 0: C99 has no empty arrays, so give it one
  *    dummy element (e.g. const int hm_inputs[1] = {-1}; with hm_n_inputs = 0).
  *  - hm_names[] has no NULL entries; hm_nominal[] > 0; hm_vr_rtol is one of hm_params[].
+ *  - Optional, found by name among hm_params[] at instantiation: "solver.max_step" and
+ *    "solver.fixed_step" [s], the Co-Simulation solver's real-time settings (solver.c); a
+ *    model without them gets the adaptive solver without a step limit.
  *  - hm_start[] holds the start value of every real; states start from it (the runtime solves
  *    no initial equations), derived reals are recomputed by hm_eval before anyone reads them.
  *  - hm_param_min/max are checked, inclusive, when initialization ends (and when a tunable

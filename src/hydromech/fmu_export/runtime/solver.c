@@ -14,17 +14,18 @@
  * from there.
  *
  * Real-time mode (solver.fixed_step = hf > 0): a communication step of size H takes
- * n = ceil(H / hf) equal Rodas4 steps of H / n, with no error test and no rejection: every step
- * costs one Jacobian, one LU and six right-hand sides (Newton iterations exist only inside the
+ * n = ceil(H / hf) equal Rodas4 steps of H / n, with no error test and no rejection by it: each
+ * step costs one Jacobian, one LU and six right-hand sides (Newton iterations exist only in the
  * model's implicit blocks, bounded there).  Events are still handled: a time event inside a
  * fixed step ends a (shorter) step on it exactly; a state event is located on the step's
  * interpolant as above, the modes switch there and the rest of the fixed step is one more
  * step, so the grid is kept.  At most FIXED_MAX_EVENTS such splits per fixed step keep the cost
  * bounded; past them an event is switched at the end of the fixed step (late, by < hf).
  * A step that fails outright (model evaluation, singular matrix, non-finite state, a
- * declared range left; there is no error test to fail) is retried with half its size, at most FIXED_MAX_RETRIES times per
- * fixed step, then the communication step fails.  A fixed step therefore costs at most
- * 1 + FIXED_MAX_EVENTS + FIXED_MAX_RETRIES Rodas4 steps plus the root finding of its events.
+ * declared range left; there is no error test to fail) is retried with half its size, at
+ * most FIXED_MAX_RETRIES times per fixed step, then the communication step fails.  A fixed step therefore costs at most
+ * 1 + FIXED_MAX_EVENTS + FIXED_MAX_RETRIES accepted Rodas4 steps and FIXED_MAX_RETRIES failed
+ * ones, plus the root finding of its events.
  * solver.max_step (> 0) caps the adaptive steps. */
 #include <math.h>
 #include <stdio.h>
