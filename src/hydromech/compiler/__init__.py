@@ -1,6 +1,6 @@
 """The compiler: System -> flat index-1 model, as a pipeline of named passes.
 
-flatten -> eliminate_aliases -> extract_events -> reduce_index -> sort_blocks.  Each pass can
+flatten (with the unit check of compiler.dimensions) -> eliminate_aliases -> extract_events -> reduce_index -> sort_blocks.  Each pass can
 be called on its own and its result printed.
 """
 from __future__ import annotations
@@ -45,6 +45,8 @@ def compile_system(system, progress=False) -> CompiledModel:
             t1 = _time.perf_counter()
             flat = run(flat)
             timings[key] = _time.perf_counter() - t1
+            if key == "flatten":        # the unit check runs inside flatten (and is in its time)
+                timings["units"] = flat.unit_check_time
             bar.update()
         bar.stage("BLT sort")
         t1 = _time.perf_counter()

@@ -7,6 +7,7 @@ output, every input equal to it.
 """
 from __future__ import annotations
 
+import time as _time
 from contextlib import contextmanager
 
 import networkx as nx
@@ -15,6 +16,8 @@ from sympy.core import relational
 
 from ..core.connectors import Connector, RealInput
 from ..core.errors import ModelError
+from .dimensions import (DimensionWalker, check_equation, dimensions_of, equation_sides,
+                         unit_dimension)
 from .flat import Equation, FlatModel
 
 
@@ -65,8 +68,14 @@ def structural_equalities():
         relational.is_eq = original
 
 
-def flatten(system) -> FlatModel:
-    """Collect variables, parameters and equations of ``system`` into one FlatModel."""
+def flatten(system, check_units: bool = True) -> FlatModel:
+    """Collect variables, parameters and equations of ``system`` into one FlatModel.
+
+    check_units: check every component equation, system output and signal connection for
+    dimensional consistency from the declared units (compiler.dimensions), while the
+    equations still carry their component's name; a ModelError names the component, the
+    equation and both sides' units.  The check's time [s] is the FlatModel's
+    ``unit_check_time``."""
     variables, params, equations = {}, {}, []
     for comp in system.components.values():
         for info in comp.all_vars():
@@ -77,6 +86,11 @@ def flatten(system) -> FlatModel:
         info = port.vars["v"]
         variables[info.symbol] = info
     known = set(variables) | set(params)
+    unit_time = 0.0
+    if check_units:
+        t0 = _time.perf_counter()
+        walker = DimensionWalker(dimensions_of(variables, params))
+        unit_time += _time.perf_counter() - t0
 
     for comp in system.components.values():
         origin = f"component '{comp.name}' ({type(comp).__name__})"
@@ -90,19 +104,35 @@ def flatten(system) -> FlatModel:
         for i, eq in enumerate(eqs):
             res = _as_residual(eq, origin)
             _check_symbols(res, known, f"{origin}, equation {i + 1}")
+            if check_units:
+                t0 = _time.perf_counter()
+                check_equation(walker, *equation_sides(eq, res), f"{origin}, equation {i + 1}")
+                unit_time += _time.perf_counter() - t0
             equations.append(Equation(res, f"{comp.name} eq {i + 1}"))
 
-    equations += connection_equations(system)
+    connections = connection_equations(system)
+    if check_units:
+        t0 = _time.perf_counter()
+        for eq in connections:          # physical sets agree by their domain; signals may not
+            if eq.origin.startswith("connection") and len(eq.expr.args) == 2:
+                check_equation(walker, *eq.expr.args, eq.origin, negated=True)
+        unit_time += _time.perf_counter() - t0
+    equations += connections
 
     outputs = []
     for name, (info, expr) in system.outputs.items():
         _check_symbols(expr, known, f"system output '{name}'")
         variables[info.symbol] = info
+        if check_units:
+            t0 = _time.perf_counter()
+            walker.dims[info.symbol] = unit_dimension(info.unit, name)
+            check_equation(walker, info.symbol, expr, f"system output '{name}'")
+            unit_time += _time.perf_counter() - t0
         equations.append(Equation(info.symbol - expr, f"output {name}"))
         outputs.append(info.symbol)
     inputs = [p.v for p in system.inputs.values()]
     return FlatModel(system.name, variables, params, equations, inputs, outputs,
-                     description=system.description)
+                     description=system.description, unit_check_time=unit_time)
 
 
 def _check_symbols(expr, known, where):

@@ -39,6 +39,8 @@ class FlatModel:
     outputs: list[sp.Symbol] = field(default_factory=list)
     aliases: dict[sp.Symbol, sp.Expr] = field(default_factory=dict)
     description: str = ""
+    #: seconds flatten spent checking the equations' units (compiler.dimensions)
+    unit_check_time: float = 0.0
 
     def copy(self, **changes) -> "FlatModel":
         return replace(self, **changes)
