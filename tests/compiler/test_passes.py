@@ -2,7 +2,7 @@
 import sympy as sp
 from sympy import Eq
 
-from hydromech import Component, System
+from hydromech import Component, Param, System
 from hydromech.compiler import eliminate_aliases, extract_events, flatten, reduce_index, sort_blocks
 from hydromech.components import hydraulic as hy
 from hydromech.components import translational as tr
@@ -71,13 +71,19 @@ def test_blt_orders_explicit_assignments_before_use():
 
 def test_discontinuities_become_event_indicators():
     class Stop(Component):
+        K = Param(1e6, "N/m", "stop stiffness")
+        s0 = Param(0.01, "m", "stop position")
+        F_c = Param(5.0, "N", "friction")
+        c = Param(1.0, "N/m", "spring beyond 0")
+
         def setup(self):
             self.flange = self.add_port(Flange, "flange")
 
         def equations(self):
             x = self.flange.s
-            return [Eq(self.flange.f, sp.Piecewise((1e6 * (x - 0.01), x > 0.01), (0, True))
-                       + 5 * sp.sign(self.der(x)) + sp.Max(x, 0))]
+            return [Eq(self.flange.f, sp.Piecewise((self.K * (x - self.s0), x > self.s0),
+                                                   (0, True))
+                       + self.F_c * sp.sign(self.der(x)) + self.c * sp.Max(x, 0))]
     s = System("ev")
     m = s.add(tr.Mass("m"))
     st = s.add(Stop("st"))

@@ -71,7 +71,7 @@ class Free(Component):
     """A body with a position but no equation for its force: under-determined."""
     def setup(self):
         self.x = self.variable("x", "m")
-        self.y = self.variable("y", "m")
+        self.y = self.variable("y", "m/s")
 
     def equations(self):
         return [Eq(self.der(self.x), self.y)]
@@ -79,7 +79,7 @@ class Free(Component):
 
 class Twice(Component):
     def setup(self):
-        self.x = self.variable("x", "m")
+        self.x = self.variable("x", "1")        # dimensionless: it equals numbers
 
     def equations(self):
         return [Eq(self.x, 1.0), Eq(2 * self.x, 3.0)]

@@ -31,8 +31,9 @@ def mass_spring_damper(m=2.0, c=800.0, d=4.0, x0=0.01):
 
 def servo(m=2.0, c=800.0, d=40.0, k_s=50.0):
     """A mass-spring-damper positioned by the thesis controller: reference [V] -> controller ->
-    force [N] = controller output -> mass; feedback k_s [V/m] times the position.  Open loop
-    (controller output -> x): 1 / (m s^2 + d s + c)."""
+    force [N] = 1 N/V times the controller output (the unit gain ``amp``, so that the units
+    agree) -> mass; feedback k_s [V/m] times the position.  Open loop (controller output -> x):
+    1 / (m s^2 + d s + c)."""
     s = System("servo", "mass-spring-damper under the thesis controller")
     ref = s.add_input("reference", unit="V")
     mass = s.add(tr.Mass("m", m=m))
@@ -43,12 +44,14 @@ def servo(m=2.0, c=800.0, d=40.0, k_s=50.0):
     pos = s.add(tr.PositionSensor("pos"))
     gain = s.add(sg.Gain("K_s", k=k_s))
     ctrl = s.add(sg.ThesisController("ctrl", error_input=False, K_p=1.0, K_i=0.5, K_d=0.0))
+    amp = s.add(sg.Gain("amp", k=1.0))
     s.connect(mass.flange, k.flange_b, dmp.flange_b, push.flange, pos.flange)
     s.connect(fx.flange, k.flange_a, dmp.flange_a)
     s.connect(pos.y, gain.u)
     s.connect(gain.y, ctrl.u_m)
     s.connect(ref, ctrl.u_s)
-    s.connect(ctrl.y, push.f)
+    s.connect(ctrl.y, amp.u)
+    s.connect(amp.y, push.f)
     s.add_output("x", mass.s, unit="m")
     s.add_output("u_valve", ctrl.y.v, unit="V")
     return s
