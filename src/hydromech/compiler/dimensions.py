@@ -1,17 +1,19 @@
 """Dimensional consistency of equations, checked from the declared units of their symbols.
 
 Every unit string is read with the project's one unit table (hydromech.fmu_export.units), as
-a vector of exponents over kg, m, s, A, K, mol, cd and rad; :func:`dimension_of` walks a sympy
-expression and returns its dimension, raising :class:`DimensionMismatch` where two quantities
-that must agree do not.  flatten() (compiler/connections.py) runs :func:`check_equation` on
-every component equation, system output and signal connection, so ``m*der(v) = x`` is a
-ModelError naming the component, the equation and both sides' units.
+a vector of exponents over kg, m, s, A, K, mol, cd and rad (:class:`Dim`); a
+:class:`DimensionWalker` walks a sympy expression and returns its dimension, raising
+:class:`DimensionMismatch` where two quantities that must agree do not.  flatten()
+(compiler/connections.py) runs :func:`check_equation` on every component equation, system
+output and signal connection, so ``m*der(v) = x`` is a ModelError naming the component, the
+equation and both sides' units.  :func:`check_component` checks one component on its own.
 
 Rules:
 
 * A symbol has the dimension of its declared unit; ``der(x)`` that of x per second (per s^n
   for the n-th derivative); ``time`` is in s.  Numbers are dimensionless, except zero, which
-  matches anything (``Eq(f, 0)``, a ``(0, True)`` branch).
+  matches anything (``Eq(f, 0)``, a ``(0, True)`` branch): a threshold such as ``x > 0.01``
+  with x in m is an error; make 0.01 a parameter with the unit m.
 * Sums, differences, the two sides of an equation, the arguments of Min/Max/atan2, the
   branches of a Piecewise and the two sides of every relation in its conditions must agree.
   Products add exponents; a power with a numerical exponent multiplies them (sqrt is a power
@@ -42,6 +44,8 @@ Rules:
   arguments are checked inside.
 
 The check costs one walk over each equation (a few ms for the demonstration rig).
+``flatten(system, check_units=False)`` skips it (for a pass tested on its own); nothing in
+the library or the examples needs that.
 """
 from __future__ import annotations
 
