@@ -235,10 +235,14 @@ class Margins:
 
     gain_margin_db [dB]: -20 log10 |L| at the phase crossover (phase = -180 deg mod 360), the
         one of all crossovers nearest to 0 dB; inf when the phase never crosses.
+
     phase_crossover_hz [Hz]: where that is (nan when none).
+
     phase_margin_deg [deg]: 180 + phase of L at the gain crossover (|L| = 1), wrapped into
         (-180, 180], the one nearest to 0; inf when |L| never crosses 1.
+
     gain_crossover_hz [Hz]: where that is (nan when none).
+
     all_gain_margins / all_phase_margins: every crossover as (frequency [Hz], margin), in
     increasing frequency.
 

@@ -1,4 +1,4 @@
-"""Design studies of exported FMUs: tolerance sweeps, Monte Carlo, controller tuning.
+"""Design studies of exported FMUs: tolerance sweeps, Monte Carlo, controller tuning::
 
     from hydromech import study
 
