@@ -235,10 +235,10 @@ def index(classes) -> str:
     for short in MODULES:
         mine = [c for s, c in classes if s == short]
         mod = importlib.import_module(f"hydromech.components.{short}")
-        head = f"``hydromech.components.{short}``"
-        lines += [head, "-" * len(head), ""]
+        lines += [short, "-" * len(short), ""]
         first = (mod.__doc__ or "").strip().split("\n\n")[0]
-        lines += [_escape(re.sub(r"\s+", " ", first)), ""]
+        lines += [f"``hydromech.components.{short}``: " + _escape(re.sub(r"\s+", " ", first)),
+                  ""]
         rows = [[f":doc:`{c.__name__} <generated/{short}.{c.__name__}>`",
                  (inspect.getdoc(c) or "").split("\n\n")[0].replace("\n", " ")]
                 for c in mine]
