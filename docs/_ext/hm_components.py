@@ -22,8 +22,9 @@ from sphinx.util import logging
 
 LOG = logging.getLogger(__name__)
 
-MODULES = ("hydraulic", "power_unit", "line", "translational", "rotational", "structure",
-           "signal")
+#: the component modules, in the package's own order (hydromech.components.__all__): a
+#: module added there gets its pages without an edit here
+MODULES = tuple(importlib.import_module("hydromech.components").__all__)
 
 #: constructor arguments for classes whose build-time data has no default (or is large)
 EXAMPLE_ARGS = {
@@ -34,6 +35,8 @@ EXAMPLE_ARGS = {
     "TablePlayback": dict(times=[0.0, 1.0, 2.0], values=[0.0, 1.0, 0.0]),
     "TransferFunction": dict(num=[1.0], den=[0.01, 1.0]),
     "Line": dict(n=2),
+    # a datasheet of a two-stage servo valve: 38 l/min at 35 bar per land, -90 deg at 120 Hz
+    "DatasheetServoValve": dict(Q_N=38 / 60e3, dp_N=35e5, f_90=120.0),
 }
 
 #: words that mark a sentence naming where a model comes from
