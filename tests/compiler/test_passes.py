@@ -94,3 +94,31 @@ def test_discontinuities_become_event_indicators():
     text = str(model)
     assert "__mode_" in text and "Piecewise" not in str(model.indicators)
     assert z  # each indicator is a smooth expression whose sign change is the event
+
+
+def test_what_each_pass_adds_is_declared_and_kept_by_the_later_passes_and_by_copy():
+    """alias_info, indicators, states, dummies and blocks are FlatModel fields: each pass adds
+    its own, every later pass and FlatModel.copy keep them, and print shows them."""
+    from hydromech.compiler import order_blocks
+
+    s = lever_system()
+    fr = s.add(tr.CoulombFriction("fr", F_c_pos=1.0, F_c_neg=1.0))
+    g = s.add(tr.Fixed("g"))
+    s.connect(g.flange, fr.flange_a)
+    s.connect(fr.flange_b, s["m2"].flange)
+    a = eliminate_aliases(flatten(s))
+    e = extract_events(a)
+    r = reduce_index(e)
+    o = order_blocks(r)
+    assert a.alias_info and a.alias_info == e.alias_info == r.alias_info == o.alias_info
+    assert e.indicators and e.indicators == r.indicators == o.indicators
+    assert r.states and r.states == o.states and r.dummies == o.dummies
+    assert o.blocks is not None and r.blocks is None
+    # the lever's two masses: one position and one velocity are states, as before
+    assert len(o.states) == 2
+    assert sum(len(b.unknowns) for b in o.blocks) == len(o.equations)
+    c = o.copy()
+    assert (c.alias_info, c.indicators, c.states, c.dummies, c.blocks) == (
+        o.alias_info, o.indicators, o.states, o.dummies, o.blocks)
+    text = str(o)
+    assert "indicator 0:" in text and "states:" in text and "block 0:" in text

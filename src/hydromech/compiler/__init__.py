@@ -1,7 +1,9 @@
 """The compiler: System -> flat index-1 model, as a pipeline of named passes.
 
-flatten (with the unit check of compiler.dimensions) -> eliminate_aliases -> extract_events -> reduce_index -> sort_blocks.  Each pass can
-be called on its own and its result printed.
+flatten (with the unit check of compiler.dimensions) -> eliminate_aliases -> extract_events
+-> reduce_index -> order_blocks.  Each pass takes a FlatModel and returns a new one with what
+it adds in a declared field (alias_info, indicators, states and dummies, blocks), so it can be
+called on its own and its result printed.
 """
 from __future__ import annotations
 
@@ -9,22 +11,23 @@ import time as _time
 
 from ..core.variables import is_der
 from .alias import eliminate_aliases
-from .blt import Block, sort_blocks
+from .blt import Block, order_blocks, sort_blocks
 from .connections import connection_equations, flatten
 from .events import extract_events
 from .flat import FlatModel
 from .model import CompiledModel, derivative_info
-from .structure import check_balance, reduce_index
+from .index_reduction import check_balance, reduce_index
 
 __all__ = ["compile_system", "CompiledModel", "FlatModel", "Block", "flatten",
-           "eliminate_aliases", "extract_events", "reduce_index", "sort_blocks",
+           "eliminate_aliases", "extract_events", "reduce_index", "sort_blocks", "order_blocks",
            "check_balance", "connection_equations"]
 
 
 #: the passes of compile_system, as a progress bar names them
 PASSES = (("flatten", "flatten", flatten), ("aliases", "aliases", eliminate_aliases),
           ("events", "events", extract_events),
-          ("index_reduction", "index reduction (sympy)", reduce_index))
+          ("index_reduction", "index reduction (sympy)", reduce_index),
+          ("blt", "BLT sort", order_blocks))
 
 
 def compile_system(system, progress=False) -> CompiledModel:
@@ -35,7 +38,7 @@ def compile_system(system, progress=False) -> CompiledModel:
     (export_fmu's bar over all its stages)."""
     from ..core.progress import Progress, as_progress
 
-    bar = as_progress(progress, len(PASSES) + 1, desc=f"compile {system.name}", unit="pass")
+    bar = as_progress(progress, len(PASSES), desc=f"compile {system.name}", unit="pass")
     own = not isinstance(progress, Progress)
     timings = {}
     try:
@@ -48,16 +51,12 @@ def compile_system(system, progress=False) -> CompiledModel:
             if key == "flatten":        # the unit check runs inside flatten (and is in its time)
                 timings["units"] = flat.unit_check_time
             bar.update()
-        bar.stage("BLT sort")
-        t1 = _time.perf_counter()
-        blocks = sort_blocks(flat)
-        timings["blt"] = _time.perf_counter() - t1
-        bar.update()
     finally:
         if own:
             bar.close()
 
-    var_info = dict(getattr(flat, "alias_info", {}))
+    blocks = flat.blocks
+    var_info = dict(flat.alias_info)
     var_info.update(flat.vars)
     for b in blocks:
         for v in b.unknowns:

@@ -96,9 +96,8 @@ def eliminate_aliases(flat: FlatModel) -> FlatModel:
             variables.pop(drop, None)
     # the variables keep their metadata for output, but only the unknowns remain in vars
     alias_info = {a: flat.vars[a] for a in aliases if a in flat.vars}
-    out = flat.copy(vars=variables, equations=equations, aliases=aliases)
-    out.alias_info = {**getattr(flat, "alias_info", {}), **alias_info}
-    return out
+    return flat.copy(vars=variables, equations=equations, aliases=aliases,
+                     alias_info={**flat.alias_info, **alias_info})
 
 
 def _der_expr(expr):

@@ -15,7 +15,7 @@ import sympy as sp
 
 from ..core.errors import ModelError
 from .flat import partials
-from .structure import unknowns_of
+from .index_reduction import unknowns_of
 
 
 @dataclass
@@ -40,6 +40,11 @@ class Block:
         kind = "linear" if self.linear else "nonlinear"
         return (f"solve ({kind}) for {', '.join(map(str, self.unknowns))}: "
                 + "; ".join(f"0 = {r}" for r in self.residuals))
+
+
+def order_blocks(flat):
+    """The compiler's last pass: the model with its ``blocks`` (:func:`sort_blocks`) set."""
+    return flat.copy(blocks=sort_blocks(flat))
 
 
 def sort_blocks(model) -> list[Block]:

@@ -93,10 +93,7 @@ def extract_events(flat: FlatModel) -> FlatModel:
         eqs.append(Equation(new, eq.origin, eq.level, eq.parent))
     aliases = {a: (_replace(e, ind, f"alias {a}") if _has_event(e) else e)
                for a, e in flat.aliases.items()}
-    out = flat.copy(equations=eqs, aliases=aliases)
-    out.alias_info = getattr(flat, "alias_info", {})
-    out.indicators = list(ind.exprs)
-    return out
+    return flat.copy(equations=eqs, aliases=aliases, indicators=list(ind.exprs))
 
 
 _EVENT_FUNCS = (sp.sign, sp.Abs, sp.Heaviside, sp.Max, sp.Min, sp.Piecewise)

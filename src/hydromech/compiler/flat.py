@@ -30,7 +30,10 @@ class FlatModel:
 
     vars: every time-varying variable except derivatives; params: parameters with values;
     equations: residuals; inputs/outputs: the top-level interface (symbols in ``vars``);
-    aliases: variables removed by alias elimination, as expressions of the remaining ones."""
+    aliases: variables removed by alias elimination, as expressions of the remaining ones.
+    What a pass adds is a field of its own, kept by every later pass and by :meth:`copy`:
+    alias_info (eliminate_aliases), indicators (extract_events), states and dummies
+    (reduce_index), blocks (order_blocks)."""
     name: str
     vars: dict[sp.Symbol, VarInfo]
     params: dict[sp.Symbol, ParamInfo]
@@ -41,6 +44,16 @@ class FlatModel:
     description: str = ""
     #: seconds flatten spent checking the equations' units (compiler.dimensions)
     unit_check_time: float = 0.0
+    #: eliminate_aliases: the metadata (unit, start, description) of the removed variables
+    alias_info: dict = field(default_factory=dict)
+    #: extract_events: the event indicators (zero crossings switch the frozen modes)
+    indicators: list = field(default_factory=list)
+    #: reduce_index: the states, in their order in the model, and the demoted derivatives
+    states: list = field(default_factory=list)
+    dummies: set = field(default_factory=set)
+    #: order_blocks: the equations matched to their unknowns, in evaluation order (None
+    #: before that pass)
+    blocks: list | None = None
 
     def copy(self, **changes) -> "FlatModel":
         return replace(self, **changes)
@@ -59,6 +72,14 @@ class FlatModel:
                  f"variables, {len(self.params)} parameters, {len(self.aliases)} aliases"]
         lines += [f"  {eq}" for eq in self.equations]
         lines += [f"  alias {a} = {e}" for a, e in self.aliases.items()]
+        if self.indicators:
+            lines += [f"  indicator {k}: {z}" for k, z in enumerate(self.indicators)]
+        if self.states:
+            lines.append(f"  states: {', '.join(map(str, self.states))}")
+        if self.dummies:
+            lines.append(f"  dummy derivatives: {', '.join(sorted(map(str, self.dummies)))}")
+        if self.blocks is not None:
+            lines += [f"  block {k}: {b}" for k, b in enumerate(self.blocks)]
         return "\n".join(lines)
 
 

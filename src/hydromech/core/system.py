@@ -192,11 +192,11 @@ class System:
             raise ModelError(f"system name {name!r} must be an identifier (letters, digits, _)")
 
     # ---- pipeline -----------------------------------------------------------------------
-    def compile(self, **options):
+    def compile(self, *, progress=False):
         """Run the compiler: returns the flat index-1 model (hydromech.compiler.CompiledModel).
         progress=True shows a bar over the passes (needs tqdm; default off)."""
         from ..compiler import compile_system
-        return compile_system(self, **options)
+        return compile_system(self, progress=progress)
 
     def export_fmu(self, path=None, *, overwrite: bool = False, **options):
         """Compile to C and write an FMI 2.0 FMU (Co-Simulation and Model Exchange in one file).

@@ -24,7 +24,7 @@ def export_fmu(system, path=None, *, overwrite: bool = False, compiled=None, cfl
     if path.exists() and not overwrite:
         # fail before any work: nothing the user has on disk is replaced unasked
         raise FileExistsError(f"{path} exists; pass overwrite=True to replace it")
-    n_passes = 0 if compiled is not None else len(PASSES) + 1
+    n_passes = 0 if compiled is not None else len(PASSES)
     with Progress(n_passes + 2, enabled=progress, desc=f"export {system.name}",
                   unit="stage") as bar:
         t0 = _time.perf_counter()

@@ -1,4 +1,4 @@
-"""Structural analysis: which variables are states, and index reduction.
+"""Index reduction: which variables are states, and which equations are differentiated.
 
 ``reduce_index`` runs Pantelides' algorithm (differentiate the minimal structurally singular
 subsets of equations until every equation can be matched to a highest derivative or algebraic
@@ -218,9 +218,4 @@ def reduce_index(flat: FlatModel) -> FlatModel:
                      and dv not in dummies and v in present | set(flat.vars)),
                     key=lambda v: (order.get(der_order(v)[0], len(order)), der_order(v)[1],
                                    str(v)))
-    out = flat.copy(equations=p.eqs)
-    out.alias_info = getattr(flat, "alias_info", {})
-    out.indicators = getattr(flat, "indicators", [])
-    out.states = states
-    out.dummies = dummies
-    return out
+    return flat.copy(equations=p.eqs, states=states, dummies=dummies)
