@@ -4,8 +4,8 @@ from .connectors import (Connector, Flange, HydraulicPort, RealInput, RealOutput
                          RotationalFlange)
 from .errors import BuildError, HydromechError, ModelError, SimulationError
 from .system import System
-from .variables import Param, der, time
+from .variables import REQUIRED, Option, Param, der, time
 
 __all__ = ["Component", "Connector", "Flange", "HydraulicPort", "RealInput", "RealOutput",
            "RotationalFlange", "BuildError", "HydromechError", "ModelError", "SimulationError",
-           "System", "Param", "der", "time"]
+           "System", "Param", "Option", "REQUIRED", "der", "time"]

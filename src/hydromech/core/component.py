@@ -1,48 +1,97 @@
 """Component: the base of every model part (Modelica's partial models, MTK's components).
 
-A component declares parameters as class attributes (:class:`Param`), its connectors and
+A component declares parameters as class attributes (:class:`Param`), build-time options
+beside them (:class:`Option`: start values, choices of equations, data), its connectors and
 internal variables in :meth:`setup`, and its physics in :meth:`equations` as sympy expressions.
 A bare expression ``e`` in the list means ``e = 0``.
 """
 from __future__ import annotations
 
+import inspect
 import re
 
 import sympy as sp
 
 from .connectors import Connector, RealInput, RealOutput
 from .errors import ModelError
-from .variables import Param, ParamInfo, VarInfo, der, time
+from .variables import REQUIRED, Option, Param, ParamInfo, VarInfo, der, time
 
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 
 
 class Component:
-    """Base class.  ``Component(name, **parameter_values)``.
+    """Base class.  ``Component(name, **parameter_and_option_values)``.
 
-    Subclasses: declare ``Param`` class attributes, override :meth:`setup` to create connectors
-    (:meth:`add_port`, :meth:`input`, :meth:`output`) and variables (:meth:`variable`), and
-    :meth:`equations` to return the component's equations.
+    Subclasses: declare ``Param`` class attributes (FMU parameters) and ``Option`` class
+    attributes (build-time options: start values, choices of equations, data tables), override
+    :meth:`setup` to create connectors (:meth:`add_port`, :meth:`input`, :meth:`output`) and
+    variables (:meth:`variable`), and :meth:`equations` to return the component's equations.
+    :meth:`configure` derives build-time data from the options when a class needs that.
+
+    ``positional_args``: the names (options or parameters) the constructor also takes
+    positionally after the name, in order (``TablePlayback("tab", times, values)``).
     """
 
-    def __init__(self, name: str, **params):
+    #: option or parameter names the constructor accepts positionally after ``name``
+    positional_args: tuple[str, ...] = ()
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        params, options = cls.param_declarations(), cls.option_declarations()
+        both = set(params) & set(options)
+        if both:
+            raise ModelError(f"{cls.__name__}: {', '.join(sorted(both))} declared both as "
+                             "Param and as Option")
+        for k in cls.positional_args:
+            if k not in params and k not in options:
+                raise ModelError(f"{cls.__name__}: positional_args names {k!r}, which is "
+                                 "neither a parameter nor an option")
+        # help() and inspect.signature show the options; a class with its own __init__ keeps
+        # the signature it states
+        cls.__signature__ = cls._signature() if cls.__init__ is Component.__init__ else None
+
+    def __init__(self, name: str, *args, **kwargs):
+        cls = type(self)
         if not isinstance(name, str) or not _NAME.match(name):
             raise ModelError(f"component name {name!r} must be an identifier (letters, digits, _)")
         self.name = name
         self.ports: dict[str, Connector] = {}
         self.vars: dict[str, VarInfo] = {}
         self.params: dict[str, ParamInfo] = {}
-        declared = self.param_declarations()
-        unknown = set(params) - set(declared)
+        pos = cls.positional_args
+        if len(args) > len(pos):
+            raise ModelError(f"{cls.__name__} '{name}': takes {len(pos)} positional "
+                             f"argument(s) after the name ({', '.join(pos) or 'none'}), "
+                             f"got {len(args)}; give parameters and options as keywords")
+        for key, value in zip(pos, args):
+            if key in kwargs:
+                raise ModelError(f"{cls.__name__} '{name}': {key} given both positionally "
+                                 "and as a keyword")
+            kwargs[key] = value
+        declared, options = self.param_declarations(), self.option_declarations()
+        for oname, decl in options.items():
+            if oname in kwargs:
+                value = decl.convert(kwargs.pop(oname),
+                                     f"{cls.__name__} '{name}': option {oname}")
+            elif decl.required:
+                raise ModelError(f"{cls.__name__} '{name}': option {oname} "
+                                 f"({decl.description or 'no default'}) must be given")
+            else:
+                value = decl.default
+            setattr(self, oname, value)
+        self.configure(kwargs)
+        unknown = set(kwargs) - set(declared)
         if unknown:
-            raise ModelError(f"{type(self).__name__} '{name}': unknown parameter(s) "
-                             f"{', '.join(sorted(unknown))}; it has {', '.join(declared) or 'none'}")
+            raise ModelError(f"{cls.__name__} '{name}': unknown parameter(s)/option(s) "
+                             f"{', '.join(sorted(unknown))}; its parameters are "
+                             f"{', '.join(declared) or 'none'}; its options are "
+                             f"{', '.join(options) or 'none'}")
         for pname, decl in declared.items():
             info = ParamInfo(sp.Symbol(f"{name}.{pname}", real=True), decl.default, decl.unit,
                              decl.description, decl.min, decl.max, decl.min_inclusive,
                              decl.max_inclusive, owner=name, fit=decl.fit,
                              tunable=decl.tunable)
-            value = params.get(pname, decl.default)
+            value = kwargs.get(pname, decl.default)
             info.check(value)
             info.value = float(value)
             self.params[pname] = info
@@ -59,6 +108,67 @@ class Component:
                 if isinstance(val, Param):
                     out[key] = val
         return out
+
+    @classmethod
+    def option_declarations(cls) -> dict[str, Option]:
+        """All Option declarations of this class and its bases, in declaration order.  A
+        subclass overrides an inherited option by declaring it again, and removes it by
+        assigning the name anything else (``M = None``: the class derives it itself)."""
+        out: dict[str, Option] = {}
+        for klass in reversed(cls.__mro__):
+            for key, val in vars(klass).items():
+                if isinstance(val, Option):
+                    out[key] = val
+                elif key in out:
+                    del out[key]
+        return out
+
+    @classmethod
+    def options(cls) -> dict[str, Option]:
+        """The options table of this class: {name: Option} in declaration order (each with
+        default, unit, description and :meth:`Option.allowed`)."""
+        return cls.option_declarations()
+
+    @classmethod
+    def options_table(cls) -> str:
+        """The options as a plain-text table (name, default, unit, allowed values,
+        description), one line per option."""
+        rows = [("name", "default", "unit", "allowed", "description")]
+        rows += [(k, repr(o.default), o.unit or "-", o.allowed(), o.description)
+                 for k, o in cls.options().items()]
+        widths = [max(len(r[i]) for r in rows) for i in range(4)]
+        return "\n".join("  ".join(c.ljust(w) for c, w in zip(r[:4], widths)) + "  " + r[4]
+                         for r in rows)
+
+    def option_values(self) -> dict:
+        """{name: value} of this instance's options (what the constructor was given, as
+        stored), so ``type(c)(c.name, **c.option_values(), **parameter values)`` builds it
+        again."""
+        return {k: getattr(self, k) for k in self.option_declarations()}
+
+    @classmethod
+    def _signature(cls):
+        P = inspect.Parameter
+        options = cls.option_declarations()
+        ps = [P("name", P.POSITIONAL_OR_KEYWORD, annotation=str)]
+        params = cls.param_declarations()
+        for k in cls.positional_args:
+            d = options[k].default if k in options else params[k].default
+            ps.append(P(k, P.POSITIONAL_OR_KEYWORD,
+                        default=P.empty if d is REQUIRED else d))
+        ps += [P(k, P.KEYWORD_ONLY, default=P.empty if o.required else o.default)
+               for k, o in options.items() if k not in cls.positional_args]
+        ps.append(P("parameters", P.VAR_KEYWORD))
+        try:
+            return inspect.Signature(ps)
+        except ValueError:      # a required positional after one with a default
+            return None
+
+    def configure(self, params: dict) -> None:
+        """Derive build-time data from the options.  Called once the options are set (as
+        attributes) and before the parameters are; ``params`` holds the parameter keywords
+        given, which an override may read or edit (a datasheet converted to parameters).
+        Override in subclasses; the default does nothing."""
 
     def setup(self) -> None:
         """Create connectors and variables.  Override in subclasses."""

@@ -8,8 +8,10 @@ built and the compiler can walk derivative chains by name alone.
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, field
 
+import numpy as np
 import sympy as sp
 
 from .errors import ModelError
@@ -163,3 +165,152 @@ class Param:
 
     def __set_name__(self, owner, name):
         self.name = name
+
+
+class _Required:
+    """The default of an Option that must be given (``Option(REQUIRED, ...)``)."""
+
+    def __repr__(self):
+        return "REQUIRED"
+
+    def __reduce__(self):
+        return "REQUIRED"
+
+
+#: default of an Option without one: the constructor must be given it
+REQUIRED = _Required()
+
+_KINDS = {bool: "true or false", int: "a whole number", float: "a number", str: "a string"}
+
+
+@dataclass
+class Option:
+    """Declaration of a build-time option of a component, written as a class attribute beside
+    the :class:`Param` declarations.
+
+    Examples::
+
+        s0 = Option(0.0, "m", "initial position")
+        exact = Option(False, description="follow the position signal exactly")
+        law = Option("linear", description="flow law", choices=("linear", "quadratic"))
+        loads = Option(REQUIRED, "", "condition loads", validate=as_vector)
+
+    An option is fixed when the component is built: a start value, a choice of equations, a
+    table of data.  Unlike a parameter it does not become an FMU variable; changing it means
+    building (and compiling) again.  On an instance the attribute is the option's value (a
+    plain Python value: ``self.exact``).  The constructor takes options as keywords beside the
+    parameters (and, where the class lists them in ``positional_args``, positionally after the
+    name).
+
+    default: the value when the keyword is not given; :data:`REQUIRED` for an option without
+    one.  unit, description: as for Param (documented in the component reference).
+    kind: bool, int, float or str (inferred from the default when None; int accepts whole
+    floats, float accepts any real number; None is accepted when the default is None, or with
+    ``allow_none=True``); min/max (and their inclusiveness): the valid range of a number;
+    choices: the allowed values; validate: a callable ``value -> stored value`` for data
+    (arrays, tables, mappings) that converts the given value or raises ValueError/TypeError
+    (or ModelError) explaining what is wrong.
+    """
+    default: object = REQUIRED
+    unit: str = ""
+    description: str = ""
+    min: float | None = None
+    max: float | None = None
+    min_inclusive: bool = True
+    max_inclusive: bool = True
+    choices: tuple | None = None
+    kind: type | None = None
+    validate: object = field(default=None, repr=False)
+    allow_none: bool = False
+    name: str = field(default="", repr=False)
+
+    def __post_init__(self):
+        if self.kind is None and self.validate is None:
+            d = self.default
+            self.kind = (bool if isinstance(d, bool) else int if isinstance(d, int) else
+                         float if isinstance(d, float) else str if isinstance(d, str) else None)
+        if self.kind is not None and self.kind not in _KINDS:
+            raise ModelError(f"Option kind {self.kind!r}: use bool, int, float or str "
+                             "(or a validate callable for other data)")
+        if self.default is None:
+            self.allow_none = True
+        if self.choices is not None:
+            self.choices = tuple(self.choices)
+
+    def __set_name__(self, owner, name):
+        self.name = name
+
+    @property
+    def required(self) -> bool:
+        return self.default is REQUIRED
+
+    def allowed(self) -> str:
+        """The valid values in words (for the error messages and the documentation)."""
+        if self.choices is not None:
+            return "one of " + ", ".join(repr(c) for c in self.choices)
+        parts = []
+        if self.kind is not None:
+            parts.append(_KINDS[self.kind])
+        if self.min is not None:
+            parts.append(f"{'>=' if self.min_inclusive else '>'} {self.min:g}")
+        if self.max is not None:
+            parts.append(f"{'<=' if self.max_inclusive else '<'} {self.max:g}")
+        if self.allow_none:
+            parts.append("or None")
+        return " ".join(parts) if parts else ("see the description" if self.validate else "any")
+
+    def convert(self, value, where: str):
+        """The value to store for ``value`` given by keyword; ModelError (prefixed with
+        ``where``, e.g. "Line 'l1': option n") if it is not allowed."""
+        if value is None and self.allow_none:
+            return None
+        def bad():
+            return ModelError(f"{where} = {value!r} must be {self.allowed()}")
+
+        if self.choices is not None:
+            try:
+                if value in self.choices:
+                    return value
+            except (TypeError, ValueError):
+                pass
+            raise bad()
+        if self.kind is bool:
+            if isinstance(value, (bool, np.bool_)) or (isinstance(value, numbers.Integral)
+                                                       and value in (0, 1)):
+                value = bool(value)
+            else:
+                raise bad()
+        elif self.kind is int:
+            if isinstance(value, (bool, np.bool_)):
+                raise bad()
+            if isinstance(value, numbers.Integral):
+                value = int(value)
+            elif isinstance(value, numbers.Real) and float(value).is_integer():
+                value = int(value)
+            else:
+                raise bad()
+        elif self.kind is float:
+            if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+                raise bad()
+            value = float(value)
+            if not math.isfinite(value):
+                raise ModelError(f"{where} = {value} must be finite")
+        elif self.kind is str and not isinstance(value, str):
+            raise bad()
+        if self.kind in (int, float):
+            u = f" {self.unit}" if self.unit else ""
+            lo, hi = self.min, self.max
+            if lo is not None and (value < lo or (value == lo and not self.min_inclusive)):
+                raise ModelError(f"{where} = {value:g}{u} must be "
+                                 f"{'>=' if self.min_inclusive else '>'} {lo:g}")
+            if hi is not None and (value > hi or (value == hi and not self.max_inclusive)):
+                raise ModelError(f"{where} = {value:g}{u} must be "
+                                 f"{'<=' if self.max_inclusive else '<'} {hi:g}")
+        if self.validate is not None:
+            try:
+                value = self.validate(value)
+            except ModelError as e:
+                raise ModelError(f"{where}: {e}") from None
+            except (TypeError, ValueError) as e:
+                raise ModelError(f"{where} = {value!r}: {e}") from None
+        return value
