@@ -162,9 +162,9 @@ def test_line_closed_at_both_ends_resonates_at_the_half_wave_c_over_2_L():
 
 
 def test_line_rejects_bad_segment_counts_layouts_and_transition():
-    with pytest.raises(ModelError, match="n = 0 segments"):
+    with pytest.raises(ModelError, match="Line 'line': option n = 0 must be >= 1"):
         ln.Line("line", n=0)
-    with pytest.raises(ModelError, match="ends 'ab'"):
+    with pytest.raises(ModelError, match="Line 'line': option ends = 'ab' must be one of 'a_v_b'"):
         ln.Line("line", ends="ab")
     with pytest.raises(ModelError, match="Re_turb = 1000 must exceed Re_lam = 2000"):
         ln.Line("line", Re_turb=1000.0)

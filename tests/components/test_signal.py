@@ -100,7 +100,7 @@ def test_pade_delay_states_stay_of_the_order_of_the_input():
 
 
 def test_delay_order_must_be_a_small_whole_number():
-    with pytest.raises(ModelError, match=r"transport delay 'd': Padé order 0"):
+    with pytest.raises(ModelError, match=r"TransportDelay 'd': option order = 0 must be >= 1"):
         sg.TransportDelay("d", order=0)
     with pytest.raises(ModelError, match=r"'d'.*parameter T = 0 s must be > 0"):
         sg.TransportDelay("d", T=0.0)

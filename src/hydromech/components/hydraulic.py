@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from sympy import Eq, Max, Rational, pi, sqrt
 
-from ..core import Component, Flange, HydraulicPort, ModelError, Param
+from ..core import Component, Flange, HydraulicPort, ModelError, Option, Param
 from .signal import saturate
 from .translational import stop_force
 
@@ -123,13 +123,12 @@ class Volume(Component):
     E = Param(1.295e9, "Pa", "bulk modulus of the oil", min=0.0, min_inclusive=False,
               fit=(0.3, 2.0))
 
-    def __init__(self, name, p0=0.0, **params):
-        self._p0 = p0
-        super().__init__(name, **params)
+    p0 = Option(0.0, "Pa", "initial pressure (start value of p)")
+    positional_args = ("p0",)
 
     def setup(self):
         self.port = self.add_port(HydraulicPort, "port")
-        self.p = self.variable("p", "Pa", "pressure", start=self._p0, nominal=1e7,
+        self.p = self.variable("p", "Pa", "pressure", start=self.p0, nominal=1e7,
                                state_select="prefer", min=-P_ATM)   # vacuum: cavitation
 
     def equations(self):
@@ -203,9 +202,12 @@ class DoubleActingCylinder(Component):
     D_stop = Param(1e5, "N s/m", "end-stop contact damping", min=0.0)
     C_leak = Param(0.0, "m3/(s Pa)", "cross-piston leakage coefficient", min=0.0)
 
-    def __init__(self, name, p_A0=0.0, p_B0=0.0, **params):
-        self._p0 = (p_A0, p_B0)
-        super().__init__(name, **params)
+    p_A0 = Option(0.0, "Pa", "initial pressure in chamber A (start value of p_A)")
+    p_B0 = Option(0.0, "Pa", "initial pressure in chamber B (start value of p_B)")
+    positional_args = ("p_A0", "p_B0")
+
+    def check_parameters(self):
+        name = self.name
         A_p, V_0, S = (self.params[k].value for k in ("A_p", "V_0", "S"))
         if V_0 <= A_p * S:
             raise ModelError(f"cylinder '{name}': V_0 = {V_0:g} m3 must exceed A_p S = "
@@ -217,9 +219,9 @@ class DoubleActingCylinder(Component):
         self.flange = self.add_port(Flange, "flange")
         # below absolute vacuum the oil has cavitated and the model no longer holds: the FMU
         # refuses such a step and names the chamber
-        self.p_A = self.variable("p_A", "Pa", "pressure in chamber A", start=self._p0[0],
+        self.p_A = self.variable("p_A", "Pa", "pressure in chamber A", start=self.p_A0,
                                  nominal=1e7, state_select="prefer", min=-P_ATM)
-        self.p_B = self.variable("p_B", "Pa", "pressure in chamber B", start=self._p0[1],
+        self.p_B = self.variable("p_B", "Pa", "pressure in chamber B", start=self.p_B0,
                                  nominal=1e7, state_select="prefer", min=-P_ATM)
         self.x = self.variable("x", "m", "rod position from the centre", nominal=1e-3)
         self.v = self.variable("v", "m/s", "rod velocity", nominal=1e-2)
@@ -319,9 +321,8 @@ class ServoValve4Way(Component):
                 fit=(0.3, 3.0))
     K_v = Param(1.0, "1/V", "spool static gain")
 
-    def __init__(self, name, x_v0=0.0, **params):
-        self._x_v0 = x_v0
-        super().__init__(name, **params)
+    x_v0 = Option(0.0, "", "initial normalised spool position (start value of x_v)")
+    positional_args = ("x_v0",)
 
     def setup(self):
         self.port_P = self.add_port(HydraulicPort, "port_P")
@@ -330,7 +331,7 @@ class ServoValve4Way(Component):
         self.port_B = self.add_port(HydraulicPort, "port_B")
         self.u = self.input("u", "V", "valve command", nominal=1.0)
         self.y = self.output("y", "", "normalised spool position", nominal=1.0)
-        self.x_v = self.variable("x_v", "", "normalised spool position", start=self._x_v0,
+        self.x_v = self.variable("x_v", "", "normalised spool position", start=self.x_v0,
                                  state_select="prefer")
         self.v_v = self.variable("v_v", "1/s", "spool rate", nominal=100.0, state_select="prefer")
         self.x_cmd = self.variable("x_cmd", "", "saturated spool command")

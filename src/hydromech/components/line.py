@@ -7,7 +7,7 @@ import math
 
 from sympy import Eq, Piecewise, Rational, pi
 
-from ..core import Component, HydraulicPort, ModelError, Param
+from ..core import Component, HydraulicPort, ModelError, Option, Param
 from .hydraulic import P_ATM
 
 #: the ends of a Line: 'a' a flow path at the port (the port takes its pressure from outside),
@@ -105,17 +105,19 @@ class Line(Component):
     Re_turb = Param(4000.0, "", "Reynolds number where the turbulent law begins", min=0.0,
                     min_inclusive=False)
 
-    def __init__(self, name, n=4, ends="a_v_b", friction="blasius", p0=0.0, q0=0.0, **params):
-        if not (isinstance(n, int) and n >= 1):
-            raise ModelError(f"line '{name}': n = {n!r} segments must be an integer >= 1")
-        if ends not in END_LAYOUTS:
-            raise ModelError(f"line '{name}': ends {ends!r} must be one of {END_LAYOUTS}")
-        if friction not in ("blasius", "laminar"):
-            raise ModelError(f"line '{name}': friction {friction!r} must be 'blasius' or "
-                             "'laminar'")
-        self.n, self.ends, self.friction = n, ends, friction
-        self._start = (float(p0), float(q0))
-        super().__init__(name, **params)
+    n = Option(4, "", "number of segments", min=1)
+    ends = Option("a_v_b", description="what each port is: 'a' a flow path (the port takes "
+                  "its pressure from outside), 'v' a volume (the port has the line's pressure)",
+                  choices=END_LAYOUTS)
+    friction = Option("blasius", description="wall friction law: 'blasius' (laminar, "
+                      "transition, Blasius turbulent) or 'laminar' (Hagen-Poiseuille "
+                      "throughout)", choices=("blasius", "laminar"))
+    p0 = Option(0.0, "Pa", "start pressure of every volume")
+    q0 = Option(0.0, "m3/s", "start flow of every path")
+    positional_args = ("n", "ends", "friction", "p0", "q0")
+
+    def check_parameters(self):
+        name = self.name
         if self.params["Re_turb"].value <= self.params["Re_lam"].value:
             raise ModelError(f"line '{name}': Re_turb = {self.params['Re_turb'].value:g} must "
                              f"exceed Re_lam = {self.params['Re_lam'].value:g}")
@@ -142,7 +144,7 @@ class Line(Component):
     def setup(self):
         self.port_a = self.add_port(HydraulicPort, "port_a")
         self.port_b = self.add_port(HydraulicPort, "port_b")
-        p0, q0 = self._start
+        p0, q0 = self.p0, self.q0
         self.lumps = self.layout()
         self.p, self.q = [], []
         for kind, _ in self.lumps:

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from sympy import Eq, Piecewise, Rational, pi, sqrt
 
-from ..core import Component, HydraulicPort, ModelError, Param, RotationalFlange
+from ..core import Component, HydraulicPort, ModelError, Option, Param, RotationalFlange
 from .hydraulic import P_ATM, TwoPort, turbulent_flow
 from .signal import saturate
 
@@ -62,11 +62,10 @@ class Pump(Component):
     p_nom = Param(210e5, "Pa", "nominal pressure rise of the efficiency rating", min=0.0,
                   min_inclusive=False)
 
-    def __init__(self, name, drive="signal", **params):
-        if drive not in ("signal", "flange"):
-            raise ModelError(f"pump '{name}': drive {drive!r} must be 'signal' or 'flange'")
-        self.drive = drive
-        super().__init__(name, **params)
+    drive = Option("signal", description="'signal': the speed is the signal input w; "
+                   "'flange': the shaft is the rotational flange shaft",
+                   choices=("signal", "flange"))
+    positional_args = ("drive",)
 
     def setup(self):
         self.port_a = self.add_port(HydraulicPort, "port_a")
@@ -127,9 +126,9 @@ class ReliefValve(TwoPort):
     T_s = Param(2e-3, "s", "spool time constant (spool_dynamics=True)", min=0.0,
                 min_inclusive=False)
 
-    def __init__(self, name, spool_dynamics=False, **params):
-        self.spool_dynamics = bool(spool_dynamics)
-        super().__init__(name, **params)
+    spool_dynamics = Option(False, description="a first-order spool lag of time constant "
+                            "T_s; False: the opening follows the pressure excess at once")
+    positional_args = ("spool_dynamics",)
 
     def setup(self):
         super().setup()
@@ -173,10 +172,10 @@ class CheckValve(TwoPort):
     dp_lam = Param(1e3, "Pa", "regularisation pressure of the square root", min=0.0,
                    min_inclusive=False)
 
-    def __init__(self, name, **params):
-        super().__init__(name, **params)
+    def check_parameters(self):
+        name = self.name
         if self.params["A_leak"].value >= self.params["A_max"].value:
-            raise ModelError(f"check valve '{name}': A_leak = {self.params['A_leak'].value:g} "
+            raise ModelError(f"check valve '{name}'': A_leak = {self.params['A_leak'].value:g} "
                              f"m2 must be below A_max = {self.params['A_max'].value:g} m2")
 
     def setup(self):
@@ -233,11 +232,18 @@ class Accumulator(Component):
                    min_inclusive=False)
     p_atm = Param(P_ATM, "Pa", "atmospheric pressure", min=0.0, min_inclusive=False)
 
-    def __init__(self, name, V_f0=None, p0=None, **params):
-        if V_f0 is not None and p0 is not None:
-            raise ModelError(f"accumulator '{name}': give V_f0 or p0, not both")
-        self._V_f0, self._p0 = V_f0, p0
-        super().__init__(name, **params)
+    V_f0 = Option(None, "m3", "initial fluid volume (start value of V_f; default 0)",
+                  kind=float)
+    p0 = Option(None, "Pa", "initial gauge pressure, instead of V_f0 (the fluid volume held "
+                "at it)", kind=float)
+    positional_args = ("V_f0", "p0")
+
+    def configure(self, params):
+        if self.V_f0 is not None and self.p0 is not None:
+            raise ModelError(f"accumulator '{self.name}': give V_f0 or p0, not both")
+
+    def check_parameters(self):
+        name = self.name
         V_g, V_max = self.params["V_g"].value, self.params["V_f_max"].value
         if V_max >= V_g:
             raise ModelError(f"accumulator '{name}': V_f_max = {V_max:g} m3 must be below "
@@ -253,10 +259,10 @@ class Accumulator(Component):
 
     def setup(self):
         self.port = self.add_port(HydraulicPort, "port")
-        if self._p0 is not None:
-            start = self.fluid_volume_at(float(self._p0))
+        if self.p0 is not None:
+            start = self.fluid_volume_at(self.p0)
         else:
-            start = 0.0 if self._V_f0 is None else float(self._V_f0)
+            start = 0.0 if self.V_f0 is None else self.V_f0
         self.V_f = self.variable("V_f", "m3", "fluid volume", start=start, nominal=1e-3,
                                  state_select="prefer")
         self.p = self.variable("p", "Pa", "port pressure", nominal=1e7)
@@ -294,12 +300,9 @@ class PressureDrop(TwoPort):
     dp_lam = Param(1e3, "Pa", "regularisation pressure of the quadratic law", min=0.0,
                    min_inclusive=False)
 
-    def __init__(self, name, law="linear", **params):
-        if law not in ("linear", "quadratic"):
-            raise ModelError(f"pressure drop '{name}': law {law!r} must be 'linear' or "
-                             "'quadratic'")
-        self.law = law
-        super().__init__(name, **params)
+    law = Option("linear", description="'linear' (a filter element, laminar) or "
+                 "'quadratic' (a turbulent passage)", choices=("linear", "quadratic"))
+    positional_args = ("law",)
 
     def equations(self):
         if self.law == "linear":

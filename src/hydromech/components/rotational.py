@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from sympy import Eq, Piecewise, pi, sin
 
-from ..core import Component, HydraulicPort, ModelError, Param, RotationalFlange
+from ..core import Component, HydraulicPort, ModelError, Option, Param, RotationalFlange
 from .hydraulic import P_ATM
 from .translational import gap_force, stop_force
 
@@ -30,16 +30,15 @@ class Inertia(Component):
     """
     J = Param(1.0, "kg m2", "moment of inertia", min=0.0, min_inclusive=False,
               fit=(0.3, 3.0))
-
-    def __init__(self, name, phi0=0.0, w0=0.0, **params):
-        self._phi0, self._w0 = phi0, w0
-        super().__init__(name, **params)
+    phi0 = Option(0.0, "rad", "initial angle (start value of phi)")
+    w0 = Option(0.0, "rad/s", "initial angular velocity (start value of w)")
+    positional_args = ("phi0", "w0")
 
     def setup(self):
         self.flange = self.add_port(RotationalFlange, "flange")
-        self.phi = self.variable("phi", "rad", "angle", start=self._phi0, nominal=1.0,
+        self.phi = self.variable("phi", "rad", "angle", start=self.phi0, nominal=1.0,
                                  state_select="prefer")
-        self.w = self.variable("w", "rad/s", "angular velocity", start=self._w0, nominal=1.0,
+        self.w = self.variable("w", "rad/s", "angular velocity", start=self.w0, nominal=1.0,
                                state_select="prefer")
         self.a = self.variable("a", "rad/s2", "angular acceleration", nominal=1.0)
 
@@ -345,10 +344,10 @@ class GearWithBacklash(Component):
     b = Param(1e-3, "rad", "total backlash at the output flange", min=0.0)
     c = Param(1e5, "N m/rad", "tooth contact stiffness", min=0.0, fit=(0.1, 10.0))
     d = Param(10.0, "N m s/rad", "tooth contact damping", min=0.0, fit=(0.1, 10.0))
-
-    def __init__(self, name, damping_pulls=True, **params):
-        self._pulls = bool(damping_pulls)
-        super().__init__(name, **params)
+    damping_pulls = Option(True, description="the contact damping may pull while the teeth "
+                           "separate (as translational.Play); False: a contact torque that "
+                           "never pulls (Modelica's ElastoGap)")
+    positional_args = ("damping_pulls",)
 
     def setup(self):
         self.flange_a = self.add_port(RotationalFlange, "flange_a")
@@ -363,7 +362,7 @@ class GearWithBacklash(Component):
         return [Eq(self.phi_rel, self.flange_b.phi - self.flange_a.phi / self.ratio),
                 Eq(self.w_rel, self.der(self.phi_rel)),
                 Eq(self.tau, gap_force(self.phi_rel, self.w_rel, self.b / 2, self.c, self.d,
-                                       self._pulls)),
+                                       self.damping_pulls)),
                 Eq(self.flange_b.tau, self.tau),
                 Eq(self.flange_a.tau, -self.tau / self.ratio)]
 
@@ -462,9 +461,12 @@ class RotaryActuator(Component):
     C_leak = Param(0.0, "m3/(s Pa)", "cross-vane leakage coefficient", min=0.0,
                    fit=(0.1, 10.0))
 
-    def __init__(self, name, p_A0=0.0, p_B0=0.0, **params):
-        self._p0 = (p_A0, p_B0)
-        super().__init__(name, **params)
+    p_A0 = Option(0.0, "Pa", "initial pressure in chamber A (start value of p_A)")
+    p_B0 = Option(0.0, "Pa", "initial pressure in chamber B (start value of p_B)")
+    positional_args = ("p_A0", "p_B0")
+
+    def check_parameters(self):
+        name = self.name
         D, V_0, phi_max = (self.params[k].value for k in ("D", "V_0", "phi_max"))
         if V_0 <= D * phi_max:
             raise ModelError(f"rotary actuator '{name}': V_0 = {V_0:g} m3 must exceed "
@@ -475,9 +477,9 @@ class RotaryActuator(Component):
         self.port_A = self.add_port(HydraulicPort, "port_A")
         self.port_B = self.add_port(HydraulicPort, "port_B")
         self.flange = self.add_port(RotationalFlange, "flange")
-        self.p_A = self.variable("p_A", "Pa", "pressure in chamber A", start=self._p0[0],
+        self.p_A = self.variable("p_A", "Pa", "pressure in chamber A", start=self.p_A0,
                                  nominal=1e7, state_select="prefer", min=-P_ATM)
-        self.p_B = self.variable("p_B", "Pa", "pressure in chamber B", start=self._p0[1],
+        self.p_B = self.variable("p_B", "Pa", "pressure in chamber B", start=self.p_B0,
                                  nominal=1e7, state_select="prefer", min=-P_ATM)
         self.phi = self.variable("phi", "rad", "shaft angle from the centre", nominal=1.0)
         self.w = self.variable("w", "rad/s", "shaft angular velocity", nominal=1.0)

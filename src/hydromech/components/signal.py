@@ -11,7 +11,7 @@ from math import factorial
 import numpy as np
 from sympy import And, Eq, Piecewise, Rational, log, pi, sin, sympify
 
-from ..core import Component, ModelError, Param
+from ..core import REQUIRED, Component, ModelError, Option, Param
 from ..core.functions import table
 from ..core.variables import der
 
@@ -21,6 +21,22 @@ def saturate(x, lo, hi):
     x - hi and x - lo.  (Nesting Max(lo, Min(x, hi)) would make the outer indicator an
     expression of the inner mode, which the event indicators cannot be evaluated from.)"""
     return Piecewise((hi, x > hi), (lo, x < lo), (x, True))
+
+
+def float_vector(value) -> np.ndarray:
+    """An Option validator: ``value`` as a 1-D float array (a table, a list of coefficients);
+    ValueError unless every entry is a number."""
+    out = np.atleast_1d(np.asarray(value, dtype=float))
+    if out.ndim != 1:
+        raise ValueError(f"must be one-dimensional, not of shape {out.shape}")
+    return out
+
+
+def _loads(value) -> np.ndarray:
+    loads = np.asarray(value, dtype=float).ravel()
+    if loads.size < 1:
+        raise ValueError("give at least one condition load")
+    return loads
 
 
 # ---- sources ------------------------------------------------------------------------------
@@ -111,8 +127,8 @@ class LogSweep(LinearSweep):
     f0 = Param(1.0, "Hz", "start frequency", min=0.0, min_inclusive=False, tunable=False)
     f1 = Param(10.0, "Hz", "end frequency", min=0.0, min_inclusive=False, tunable=False)
 
-    def __init__(self, name, **params):
-        super().__init__(name, **params)
+    def check_parameters(self):
+        name = self.name
         if self.params["f0"].value == self.params["f1"].value:
             raise ModelError(f"log sweep '{name}': f0 = f1 = {self.params['f0'].value:g} Hz; "
                              "a sweep needs two frequencies (use a Sine for one)")
@@ -137,13 +153,9 @@ class FatigueProfile(Component):
     t_step = Param(1.0, "s", "time between condition loads", min=0.0, min_inclusive=False)
     scale = Param(1.0, "", "factor on every condition load")
     t0 = Param(0.0, "s", "time of the first condition load")
-
-    def __init__(self, name, loads, **params):
-        loads = np.asarray(loads, dtype=float).ravel()
-        if loads.size < 1:
-            raise ModelError(f"fatigue profile '{name}': give at least one condition load")
-        self.loads = loads
-        super().__init__(name, **params)
+    loads = Option(REQUIRED, "", "the condition loads F_0 .. F_n-1 (unit of y), a sequence "
+                   "of numbers", validate=_loads)
+    positional_args = ("loads",)
 
     def setup(self):
         self.y = self.output("y")
@@ -165,18 +177,17 @@ class TablePlayback(Component):
     scale = Param(1.0, "", "factor on the recorded values")
     offset = Param(0.0, "", "offset added to the scaled values")
     t0 = Param(0.0, "s", "time shift: the recording's time 0 plays at t0")
-
-    def __init__(self, name, times, values, kind="linear", **params):
-        if kind not in ("linear", "hold"):
-            raise ModelError(f"table playback '{name}': kind {kind!r} must be 'linear' or "
-                             "'hold'")
-        self._data = (np.asarray(times, dtype=float), np.asarray(values, dtype=float), kind)
-        super().__init__(name, **params)
+    times = Option(REQUIRED, "s", "sample times of the recording (strictly increasing)",
+                   validate=float_vector)
+    values = Option(REQUIRED, "", "recorded values, one per sample time (unit of y)",
+                    validate=float_vector)
+    kind = Option("linear", description="'linear': interpolated linearly; 'hold': each value "
+                  "held until the next sample", choices=("linear", "hold"))
+    positional_args = ("times", "values", "kind")
 
     def setup(self):
         self.y = self.output("y")
-        times, values, kind = self._data
-        self._signal = table(times, values, self.time - self.t0, kind,
+        self._signal = table(self.times, self.values, self.time - self.t0, self.kind,
                              name=f"table playback '{self.name}'")
 
     def equations(self):
@@ -218,8 +229,8 @@ class Saturation(Component):
     upper = Param(1.0, "", "upper limit", tunable=False)
     lower = Param(-1.0, "", "lower limit", tunable=False)
 
-    def __init__(self, name, **params):
-        super().__init__(name, **params)
+    def check_parameters(self):
+        name = self.name
         lo, hi = self.params["lower"].value, self.params["upper"].value
         if lo >= hi:
             raise ModelError(f"saturation '{name}': lower = {lo:g} must be below "
@@ -270,9 +281,16 @@ class TransferFunction(Component):
 
     Ports: u, y.  Variables: x_1 .. x_n the scaled states (n = deg den)."""
 
-    def __init__(self, name, num, den, **params):
-        num = np.trim_zeros(np.atleast_1d(np.asarray(num, dtype=float)), "f")
-        den = np.trim_zeros(np.atleast_1d(np.asarray(den, dtype=float)), "f")
+    num = Option(REQUIRED, "", "numerator coefficients, highest power of s first",
+                 validate=float_vector)
+    den = Option(REQUIRED, "", "denominator coefficients, highest power of s first",
+                 validate=float_vector)
+    positional_args = ("num", "den")
+
+    def configure(self, params):
+        name = self.name
+        num = np.trim_zeros(self.num, "f")
+        den = np.trim_zeros(self.den, "f")
         if den.size == 0:
             raise ModelError(f"transfer function '{name}': the denominator is zero")
         if not (np.all(np.isfinite(num)) and np.all(np.isfinite(den))):
@@ -289,7 +307,6 @@ class TransferFunction(Component):
         self.b = [float(c) for c in b]
         nonzero = [abs(c) ** (1.0 / j) for j, c in enumerate(self.a, 1) if c != 0]
         self.w0 = max(nonzero) if nonzero else 1.0
-        super().__init__(name, **params)
 
     def setup(self):
         self.u = self.input("u")
@@ -320,12 +337,9 @@ class TransportDelay(Component):
     Parameters: T [s] delay (> 0).  Ports: u, y.  Variables: x_1 .. x_n (scaled states)"""
     T = Param(1e-3, "s", "delay", min=0.0, min_inclusive=False, fit=(0.2, 5.0))
 
-    def __init__(self, name, order=3, **params):
-        if int(order) != order or not 1 <= order <= 10:
-            raise ModelError(f"transport delay '{name}': Padé order {order!r} must be a whole "
-                             "number from 1 to 10")
-        self.order = int(order)
-        super().__init__(name, **params)
+    order = Option(3, "", "order n of the Padé approximant (the number of states)", min=1,
+                   max=10)
+    positional_args = ("order",)
 
     def setup(self):
         self.u = self.input("u")
@@ -373,12 +387,12 @@ class _Controller(Component):
     """Partial model: the control error e [V] is the input u (``error_input=True``, default) or
     u_s - u_m, a set-point and a measurement (``error_input=False``); the output is y."""
 
-    def __init__(self, name, error_input=True, **params):
-        self._error_input = bool(error_input)
-        super().__init__(name, **params)
+    error_input = Option(True, description="the control error is the input u; False: it is "
+                         "u_s - u_m, a set-point and a measurement")
+    positional_args = ("error_input",)
 
     def setup(self):
-        if self._error_input:
+        if self.error_input:
             self.u = self.input("u", "V", "control error", nominal=1.0)
         else:
             self.u_s = self.input("u_s", "V", "set-point (reference)", nominal=1.0)
@@ -387,7 +401,7 @@ class _Controller(Component):
         self.e = self.variable("e", "V", "control error")
 
     def equations(self):
-        err = self.u.v if self._error_input else self.u_s.v - self.u_m.v
+        err = self.u.v if self.error_input else self.u_s.v - self.u_m.v
         return [Eq(self.e, err)]
 
 

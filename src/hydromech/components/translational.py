@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from sympy import Eq, Max, Min, Piecewise, exp, pi
 
-from ..core import Component, Flange, ModelError, Param
+from ..core import Component, Flange, ModelError, Option, Param
 
 
 class Mass(Component):
@@ -19,16 +19,15 @@ class Mass(Component):
     Ports: flange (translational)
     """
     m = Param(1.0, "kg", "mass", min=0.0, min_inclusive=False, fit=(0.3, 3.0))
-
-    def __init__(self, name, s0=0.0, v0=0.0, **params):
-        self._s0, self._v0 = s0, v0
-        super().__init__(name, **params)
+    s0 = Option(0.0, "m", "initial position (start value of s)")
+    v0 = Option(0.0, "m/s", "initial velocity (start value of v)")
+    positional_args = ("s0", "v0")
 
     def setup(self):
         self.flange = self.add_port(Flange, "flange")
-        self.s = self.variable("s", "m", "position", start=self._s0, nominal=1e-3,
+        self.s = self.variable("s", "m", "position", start=self.s0, nominal=1e-3,
                                state_select="prefer")
-        self.v = self.variable("v", "m/s", "velocity", start=self._v0, nominal=1e-2,
+        self.v = self.variable("v", "m/s", "velocity", start=self.v0, nominal=1e-2,
                                state_select="prefer")
         self.a = self.variable("a", "m/s2", "acceleration", nominal=1.0)
 
@@ -344,10 +343,10 @@ class Play(TwoFlange):
     g = Param(0.17e-3, "m", "total play (free travel)", min=0.0)
     K = Param(100e6, "N/m", "contact stiffness", min=0.0, fit=(0.1, 10.0))
     D = Param(10e4, "N s/m", "contact damping", min=0.0, fit=(0.1, 10.0))
-
-    def __init__(self, name, damping_pulls=True, **params):
-        self._pulls = bool(damping_pulls)
-        super().__init__(name, **params)
+    damping_pulls = Option(True, description="the damping term may pull while the parts "
+                           "separate (the thesis' Simscape block); False: Modelica's ElastoGap, "
+                           "a contact force that never pulls")
+    positional_args = ("damping_pulls",)
 
     def setup(self):
         super().setup()
@@ -357,7 +356,7 @@ class Play(TwoFlange):
         return super().equations() + [
             Eq(self.v_rel, self.der(self.s_rel)),
             Eq(self.f, gap_force(self.s_rel, self.v_rel, self.g / 2, self.K, self.D,
-                                 self._pulls))]
+                                 self.damping_pulls))]
 
 
 def gap_force(s, v, half, K, D, damping_pulls=True):
@@ -432,8 +431,8 @@ class HardStop(Component):
     K = Param(1e9, "N/m", "contact stiffness", min=0.0)
     D = Param(1e5, "N s/m", "contact damping", min=0.0)
 
-    def __init__(self, name, **params):
-        super().__init__(name, **params)
+    def check_parameters(self):
+        name = self.name
         lo, hi = self.params["s_min"].value, self.params["s_max"].value
         if lo >= hi:
             raise ModelError(f"hard stop '{name}': s_min = {lo:g} m must be below "
@@ -465,10 +464,9 @@ class PositionSource(Component):
     """
     f_crit = Param(50.0, "Hz", "cut-off frequency of the position filter", min=0.0,
                    min_inclusive=False, fit=(0.3, 3.0))
-
-    def __init__(self, name, exact=False, **params):
-        self._exact = bool(exact)
-        super().__init__(name, **params)
+    exact = Option(False, description="flange.s = s_ref exactly (the compiler differentiates "
+                   "s_ref); False: through the second-order filter of cut-off f_crit")
+    positional_args = ("exact",)
 
     def setup(self):
         self.flange = self.add_port(Flange, "flange")
@@ -478,7 +476,7 @@ class PositionSource(Component):
 
     def equations(self):
         eqs = [Eq(self.flange.s, self.s)]
-        if self._exact:
+        if self.exact:
             return eqs + [Eq(self.s, self.s_ref.v), Eq(self.v, self.der(self.s))]
         w = 2 * pi * self.f_crit
         return eqs + [Eq(self.der(self.s), self.v),

@@ -13,7 +13,7 @@ from math import sqrt as _sqrt
 
 from sympy import Eq, Max
 
-from ..core import Component, HydraulicPort, ModelError, Param
+from ..core import REQUIRED, Component, HydraulicPort, ModelError, Option, Param
 from .hydraulic import ServoValve4Way, TwoPort, turbulent_flow
 from .signal import saturate
 
@@ -72,10 +72,13 @@ class DirectionalValve43(Component):
     T_s = Param(10e-3, "s", "spool time constant (spool_dynamics=True)", min=0.0,
                 min_inclusive=False)
 
-    def __init__(self, name, spool_dynamics=False, x0=0.0, **params):
-        self.spool_dynamics = bool(spool_dynamics)
-        self._x0 = x0
-        super().__init__(name, **params)
+    spool_dynamics = Option(False, description="a first-order spool lag of time constant "
+                            "T_s; False: the spool follows the command at once")
+    x0 = Option(0.0, "m", "initial spool position (start value of x)")
+    positional_args = ("spool_dynamics", "x0")
+
+    def check_parameters(self):
+        name = self.name
         lap, x_max = self.params["lap"].value, self.params["x_max"].value
         if abs(lap) >= x_max:
             raise ModelError(f"directional valve '{name}': |lap| = {abs(lap):g} m must be "
@@ -88,7 +91,7 @@ class DirectionalValve43(Component):
         self.port_B = self.add_port(HydraulicPort, "port_B")
         self.u = self.input("u", "", "normalised spool command", nominal=1.0)
         self.y = self.output("y", "m", "spool position", nominal=1e-3)
-        self.x = self.variable("x", "m", "spool position", start=self._x0, nominal=1e-3,
+        self.x = self.variable("x", "m", "spool position", start=self.x0, nominal=1e-3,
                                state_select="prefer" if self.spool_dynamics else "default")
         self.q_PA, self.q_AT, self.q_PB, self.q_BT = (
             self.variable(f"q_{k}", "m3/s", f"flow through land {k[0]} -> {k[1]}", nominal=1e-4)
@@ -154,8 +157,8 @@ class PressureReducingValve(TwoPort):
     dp_lam = Param(1e3, "Pa", "regularisation pressure of the square root", min=0.0,
                    min_inclusive=False)
 
-    def __init__(self, name, **params):
-        super().__init__(name, **params)
+    def check_parameters(self):
+        name = self.name
         if self.params["A_leak"].value >= self.params["A_max"].value:
             raise ModelError(f"pressure-reducing valve '{name}': A_leak = "
                              f"{self.params['A_leak'].value:g} m2 must be below A_max = "
@@ -227,8 +230,29 @@ class DatasheetServoValve(ServoValve4Way):
     G_leak = Param(0.0, "m3/(s Pa)", "laminar internal leakage conductance of each land",
                    min=0.0, fit=(0.1, 10.0))
 
-    def __init__(self, name, Q_N, dp_N, f_90, D_v=None, ar_90=None, f_ar=None, ar=-3.0,
-                 Q_i=None, p_i=None, x_v0=0.0, **params):
+    Q_N = Option(REQUIRED, "m3/s", "rated flow per land at full command", min=0.0,
+                 min_inclusive=False)
+    dp_N = Option(REQUIRED, "Pa", "rated pressure drop per land", min=0.0, min_inclusive=False)
+    f_90 = Option(REQUIRED, "Hz", "frequency of -90 deg phase (the spool's natural frequency)",
+                  min=0.0, min_inclusive=False)
+    ar_90 = Option(None, "dB", "amplitude ratio at f_90, instead of D_v", kind=float)
+    f_ar = Option(None, "Hz", "frequency where the amplitude ratio is ar, instead of D_v",
+                  kind=float, min=0.0, min_inclusive=False)
+    ar = Option(-3.0, "dB", "the amplitude ratio at f_ar")
+    Q_i = Option(None, "m3/s", "internal leakage at the supply pressure p_i, instead of G_leak",
+                 kind=float, min=0.0)
+    p_i = Option(None, "Pa", "supply pressure of the internal leakage rating Q_i", kind=float,
+                 min=0.0, min_inclusive=False)
+    positional_args = ("Q_N", "dp_N", "f_90", "D_v", "ar_90", "f_ar", "ar", "Q_i", "p_i",
+                       "x_v0")
+
+    def configure(self, params):
+        name = self.name
+        if "D_v" in params and params["D_v"] is None:     # D_v=None: derived or the default
+            del params["D_v"]
+        D_v = params.get("D_v")
+        Q_N, dp_N, f_90, ar_90, f_ar, ar, Q_i, p_i = (
+            self.Q_N, self.dp_N, self.f_90, self.ar_90, self.f_ar, self.ar, self.Q_i, self.p_i)
         for derived in ("A_port", "f_v"):
             if derived in params:
                 raise ModelError(f"datasheet servo valve '{name}': {derived} follows from the "
@@ -241,30 +265,21 @@ class DatasheetServoValve(ServoValve4Way):
         if Q_i is not None and "G_leak" in params:
             raise ModelError(f"datasheet servo valve '{name}': give Q_i, p_i or G_leak, "
                              "not both")
-        for key, v, unit in (("Q_N", Q_N, "m3/s"), ("dp_N", dp_N, "Pa"), ("f_90", f_90, "Hz")):
-            if not float(v) > 0:
-                raise ModelError(f"datasheet servo valve '{name}': {key} = {v:g} {unit} "
-                                 "must be > 0")
         decl = self.param_declarations()
         get = lambda k: float(params.get(k, decl[k].default))  # noqa: E731
         if ar_90 is not None:
             D_v = damping_from_amplitude(1.0, ar_90)
         elif f_ar is not None:
-            D_v = damping_from_amplitude(float(f_ar) / float(f_90), ar)
+            D_v = damping_from_amplitude(f_ar / f_90, ar)
         if D_v is not None:
             params["D_v"] = D_v
         if Q_i is not None:
-            if not (float(Q_i) >= 0 and float(p_i) > 0):
-                raise ModelError(f"datasheet servo valve '{name}': internal leakage Q_i = "
-                                 f"{Q_i:g} m3/s at p_i = {p_i:g} Pa needs Q_i >= 0, p_i > 0")
-            params["G_leak"] = float(Q_i) / float(p_i)
-        params["A_port"] = land_area(float(Q_N), float(dp_N), get("C_d"), get("rho"),
-                                     get("dp_lam"))
-        params["f_v"] = float(f_90)
-        self.datasheet = dict(Q_N=float(Q_N), dp_N=float(dp_N), f_90=float(f_90),
+            params["G_leak"] = Q_i / p_i
+        params["A_port"] = land_area(Q_N, dp_N, get("C_d"), get("rho"), get("dp_lam"))
+        params["f_v"] = f_90
+        self.datasheet = dict(Q_N=Q_N, dp_N=dp_N, f_90=f_90,
                               D_v=params.get("D_v", decl["D_v"].default),
                               ar_90=ar_90, f_ar=f_ar, ar=ar, Q_i=Q_i, p_i=p_i)
-        super().__init__(name, x_v0=x_v0, **params)
 
     def land_flow(self, area, dp):
         return super().land_flow(area, dp) + self.G_leak * dp

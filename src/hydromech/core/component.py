@@ -26,7 +26,8 @@ class Component:
     attributes (build-time options: start values, choices of equations, data tables), override
     :meth:`setup` to create connectors (:meth:`add_port`, :meth:`input`, :meth:`output`) and
     variables (:meth:`variable`), and :meth:`equations` to return the component's equations.
-    :meth:`configure` derives build-time data from the options when a class needs that.
+    :meth:`configure` derives build-time data from the options when a class needs that,
+    :meth:`check_parameters` checks parameter values against each other.
 
     ``positional_args``: the names (options or parameters) the constructor also takes
     positionally after the name, in order (``TablePlayback("tab", times, values)``).
@@ -97,6 +98,7 @@ class Component:
             self.params[pname] = info
             setattr(self, pname, info.symbol)
         self.setup()
+        self.check_parameters()
 
     # ---- declarations -------------------------------------------------------------------
     @classmethod
@@ -169,6 +171,12 @@ class Component:
         attributes) and before the parameters are; ``params`` holds the parameter keywords
         given, which an override may read or edit (a datasheet converted to parameters).
         Override in subclasses; the default does nothing."""
+
+    def check_parameters(self) -> None:
+        """Checks of the parameter values against each other (``lower < upper``), run once
+        the component is built; raise ModelError naming the component.  Such parameters are
+        declared ``tunable=False``, since the FMU cannot repeat the check.  Override in
+        subclasses; the default does nothing."""
 
     def setup(self) -> None:
         """Create connectors and variables.  Override in subclasses."""

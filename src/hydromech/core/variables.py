@@ -204,7 +204,8 @@ class Option:
 
     default: the value when the keyword is not given; :data:`REQUIRED` for an option without
     one.  unit, description: as for Param (documented in the component reference).
-    kind: bool, int, float or str (inferred from the default when None; int accepts whole
+    kind: bool, int, float or str (inferred from the default when None, float for an option
+    without a default but with a range; int accepts whole
     floats, float accepts any real number; None is accepted when the default is None, or with
     ``allow_none=True``); min/max (and their inclusiveness): the valid range of a number;
     choices: the allowed values; validate: a callable ``value -> stored value`` for data
@@ -228,7 +229,8 @@ class Option:
         if self.kind is None and self.validate is None:
             d = self.default
             self.kind = (bool if isinstance(d, bool) else int if isinstance(d, int) else
-                         float if isinstance(d, float) else str if isinstance(d, str) else None)
+                         float if isinstance(d, float) else str if isinstance(d, str) else
+                         float if (self.min, self.max) != (None, None) else None)
         if self.kind is not None and self.kind not in _KINDS:
             raise ModelError(f"Option kind {self.kind!r}: use bool, int, float or str "
                              "(or a validate callable for other data)")
@@ -285,14 +287,18 @@ class Option:
                 raise bad()
             if isinstance(value, numbers.Integral):
                 value = int(value)
-            elif isinstance(value, numbers.Real) and float(value).is_integer():
+            elif (isinstance(value, numbers.Real) and math.isfinite(float(value))
+                  and float(value).is_integer()):
                 value = int(value)
             else:
                 raise bad()
         elif self.kind is float:
-            if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+            if isinstance(value, (bool, np.bool_, str, bytes)):
                 raise bad()
-            value = float(value)
+            try:
+                value = float(value)
+            except (TypeError, ValueError):
+                raise bad() from None
             if not math.isfinite(value):
                 raise ModelError(f"{where} = {value} must be finite")
         elif self.kind is str and not isinstance(value, str):

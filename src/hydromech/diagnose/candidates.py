@@ -177,7 +177,7 @@ class Context:
         duration, dt, inputs = 10.0, 1e-3, []
         for comp in system.components.values():
             if isinstance(comp, sg.TablePlayback):
-                t = comp._data[0]
+                t = comp.times
                 if t.size > 1:
                     duration, dt = float(t[-1] - t[0]), float(np.median(np.diff(t)))
                 if comp.name.endswith("_recorded"):
