@@ -103,5 +103,5 @@ def test_negative_modal_damping_is_rejected():
 def test_bad_beam_geometry_is_rejected():
     with pytest.raises(ModelError, match=r"n_el = 0"):
         st.EulerBernoulliBeam("beam", n_el=0)
-    with pytest.raises(ModelError, match=r"L = -3.0 must be"):
+    with pytest.raises(ModelError, match=r"EulerBernoulliBeam 'beam': option L = -3 m must be > 0"):
         st.EulerBernoulliBeam("beam", L=-3.0)

@@ -20,7 +20,7 @@ import scipy.linalg
 import sympy as sp
 from sympy import Add, Eq
 
-from ..core import Component, Flange, ModelError, Param
+from ..core import REQUIRED, Component, Flange, ModelError, Option, Param
 from ..core.variables import ParamInfo
 
 
@@ -102,6 +102,28 @@ def modal_truncation(M, K, n_modes: int, name: str = "structure"):
     return np.sqrt(np.clip(lam, 0.0, None)), Phi
 
 
+def _matrix(value) -> np.ndarray:
+    """Option validator: a matrix of numbers (its shape is checked with the modal analysis)."""
+    return np.asarray(value, dtype=float)
+
+
+def _attachments(value) -> dict:
+    """Option validator: {port name: DOF} from a mapping or a sequence of DOF indices."""
+    if isinstance(value, Mapping):
+        att = dict(value)
+    else:
+        att = {f"dof_{int(d)}": d for d in value}
+    for port_name in att:
+        if not isinstance(port_name, str):
+            raise ValueError(f"port name {port_name!r} must be a string")
+    return att
+
+
+def _basis_masses(value) -> dict:
+    """Option validator: {attachment port: mass [kg]} (checked against M when built)."""
+    return {k: float(v) for k, v in dict(value).items()}
+
+
 class ModalStructure(Component):
     """A flexible structure as its first n_modes modes, built from ANY mass and stiffness
     matrices (modal truncation, thesis section 4.1.2).
@@ -142,15 +164,27 @@ class ModalStructure(Component):
     f_scale = Param(1.0, "", "factor on every modal frequency", min=0.0, min_inclusive=False,
                     fit=(0.6, 1.6))
 
-    def __init__(self, name, M, K, attachments, n_modes, per_mode_zeta=False,
-                 basis_masses=None, **params):
-        self.omega, Phi = modal_truncation(M, K, n_modes, name)
-        self._M, self._K = M, K
+    M = Option(REQUIRED, "kg", "FE mass matrix (symmetric, positive definite)",
+               validate=_matrix)
+    K = Option(REQUIRED, "N/m", "FE stiffness matrix (symmetric, positive semi-definite)",
+               validate=_matrix)
+    attachments = Option(REQUIRED, description="{port name: DOF index}, or a sequence of DOF "
+                         "indices (ports dof_<index>): where other components attach",
+                         validate=_attachments)
+    n_modes = Option(REQUIRED, "", "number of modes kept (1 .. the DOFs of M)", kind=int,
+                     min=1)
+    per_mode_zeta = Option(False, description="one damping parameter per mode, zeta_1 .. "
+                           "zeta_n (each defaulting to zeta), instead of zeta for all")
+    basis_masses = Option(None, "kg", "{attachment port: mass} that M holds there but another "
+                          "component carries (see the class description)",
+                          validate=_basis_masses)
+    positional_args = ("M", "K", "attachments", "n_modes", "per_mode_zeta", "basis_masses")
+
+    def configure(self, params):
+        name, M, n_modes = self.name, self.M, self.n_modes
+        self.omega, Phi = modal_truncation(M, self.K, n_modes, name)
         n = Phi.shape[0]
-        if isinstance(attachments, Mapping):
-            att = dict(attachments)
-        else:
-            att = {f"dof_{int(d)}": d for d in attachments}
+        att = self.attachments
         if not att:
             raise ModelError(f"structure '{name}': give at least one attachment DOF")
         for port_name, dof in att.items():
@@ -161,9 +195,8 @@ class ModalStructure(Component):
         first = next(iter(self.attachments.values()))
         signs = np.where(Phi[first] < 0, -1.0, 1.0)
         self.Phi = Phi * signs
-        self.n_modes = int(n_modes)
-        self.basis_masses = {}
-        for port_name, m_b in dict(basis_masses or {}).items():
+        basis = {}
+        for port_name, m_b in (self.basis_masses or {}).items():
             if port_name not in self.attachments:
                 raise ModelError(f"structure '{name}': basis mass at {port_name!r}, which is "
                                  f"not an attachment ({', '.join(self.attachments)})")
@@ -172,27 +205,26 @@ class ModalStructure(Component):
                 raise ModelError(f"structure '{name}': basis mass {m_b!r} kg at {port_name} "
                                  "must be >= 0 and less than the mass M holds at that DOF")
             if m_b > 0:
-                self.basis_masses[port_name] = float(m_b)
+                basis[port_name] = float(m_b)
+        self.basis_masses = basis
         self.T = self._basis_transform()
-        self._per_mode = bool(per_mode_zeta)
         self._zeta_values = {}
-        if self._per_mode:
+        if self.per_mode_zeta:
             for r in range(1, self.n_modes + 1):
                 if f"zeta_{r}" in params:
                     self._zeta_values[r] = params.pop(f"zeta_{r}")
-        super().__init__(name, **params)
 
     def detached(self, port: str) -> "ModalStructure":
         """The same structure without the basis mass at ``port``: its modes recomputed from M
         less that mass (a joint now separates the body the basis held), parameters kept."""
         m_b = self.basis_masses.get(port, 0.0)
-        M = np.array(self._M, dtype=float)
+        M = np.array(self.M, dtype=float)
         dof = self.attachments[port]
         M[dof, dof] -= m_b
         rest = {k: v for k, v in self.basis_masses.items() if k != port}
         values = {k: p.value for k, p in self.params.items()}
-        return ModalStructure(self.name, M, self._K, dict(self.attachments), self.n_modes,
-                              per_mode_zeta=self._per_mode, basis_masses=rest, **values)
+        return ModalStructure(self.name, M, self.K, dict(self.attachments), self.n_modes,
+                              per_mode_zeta=self.per_mode_zeta, basis_masses=rest, **values)
 
     def _basis_transform(self) -> np.ndarray:
         """T of the class docstring (identity without basis masses)."""
@@ -222,7 +254,7 @@ class ModalStructure(Component):
         self.deta = [self.variable(f"deta_{r}", "", f"rate of mode {r} [m kg^(1/2)/s]",
                                    nominal=1e-2, state_select="prefer")
                      for r in range(1, self.n_modes + 1)]
-        if self._per_mode:
+        if self.per_mode_zeta:
             common = self.params.pop("zeta")
             self.zetas = []
             for r in range(1, self.n_modes + 1):
@@ -284,23 +316,38 @@ class EulerBernoulliBeam(ModalStructure):
     Ports: tip (translational: tip deflection [m], force into the beam [N])
     """
 
-    def __init__(self, name, L=3.0, E_b=210e9, I=2.8658e-6, rho_b=7456.14, A_b=0.0019,
-                 n_el=60, n_modes=4, m_tip=0.0, per_mode_zeta=False, m_basis=0.0, **params):
-        if not (np.isfinite(m_basis) and m_basis >= 0):
-            raise ModelError(f"beam '{name}': m_basis = {m_basis!r} kg must be >= 0")
-        self.M, self.K = cantilever_beam_matrices(L, E_b, I, rho_b, A_b, n_el, m_tip + m_basis)
+    # the FE matrices, the attachment and the basis mass follow from the geometry
+    M = K = attachments = basis_masses = None
+    L = Option(3.0, "m", "length", min=0.0, min_inclusive=False)
+    E_b = Option(210e9, "Pa", "Young's modulus", min=0.0, min_inclusive=False)
+    I = Option(2.8658e-6, "m4", "second moment of area", min=0.0, min_inclusive=False)  # noqa: E741
+    rho_b = Option(7456.14, "kg/m3", "density", min=0.0, min_inclusive=False)
+    A_b = Option(0.0019, "m2", "cross-section", min=0.0, min_inclusive=False)
+    n_el = Option(60, "", "number of finite elements", min=1)
+    n_modes = Option(4, "", "number of modes kept", min=1)
+    m_tip = Option(0.0, "kg", "mass lumped on the tip translation", min=0.0)
+    m_basis = Option(0.0, "kg", "body at the tip that the modal analysis includes but whose "
+                     "own Mass carries its inertia", min=0.0)
+    positional_args = ("L", "E_b", "I", "rho_b", "A_b", "n_el", "n_modes", "m_tip",
+                       "per_mode_zeta", "m_basis")
+
+    def configure(self, params):
+        g = dict(L=self.L, E_b=self.E_b, I=self.I, rho_b=self.rho_b, A_b=self.A_b,
+                 n_el=self.n_el, m_tip=self.m_tip, m_basis=self.m_basis)
+        self.M, self.K = cantilever_beam_matrices(g["L"], g["E_b"], g["I"], g["rho_b"], g["A_b"],
+                                                  g["n_el"], g["m_tip"] + g["m_basis"])
         self.tip_dof = self.M.shape[0] - 2
-        self.geometry = dict(L=L, E_b=E_b, I=I, rho_b=rho_b, A_b=A_b, n_el=n_el, m_tip=m_tip,
-                             m_basis=m_basis)
-        super().__init__(name, self.M, self.K, {"tip": self.tip_dof}, n_modes,
-                         per_mode_zeta=per_mode_zeta, basis_masses={"tip": m_basis}, **params)
+        self.geometry = g
+        self.attachments = {"tip": self.tip_dof}
+        self.basis_masses = {"tip": self.m_basis}
+        super().configure(params)
 
     def detached(self, port: str = "tip") -> "EulerBernoulliBeam":
         """The beam without its basis mass (see ModalStructure.detached)."""
         g = dict(self.geometry)
         g["m_basis"] = 0.0
         values = {k: p.value for k, p in self.params.items()}
-        return EulerBernoulliBeam(self.name, n_modes=self.n_modes, per_mode_zeta=self._per_mode,
+        return EulerBernoulliBeam(self.name, n_modes=self.n_modes, per_mode_zeta=self.per_mode_zeta,
                                   **g, **values)
 
     def static_tip_stiffness(self) -> float:
