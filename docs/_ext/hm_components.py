@@ -5,6 +5,7 @@ For every Component class of ``hydromech.components.*`` one page
 class states (an instance is built with the defaults, or with the small example arguments of
 EXAMPLE_ARGS for classes that need build-time data, and its ``equations()`` are rendered with
 ``sympy.latex``), the parameters with unit, default, range, tunability and fit range, the
+build-time options (``Option``) with unit, default, valid values and description, the
 internal variables, the ports and the references the docstrings name.  A class that cannot
 be instantiated, or whose equations fail, fails the build.
 """
@@ -104,6 +105,11 @@ def _num(v) -> str:
     return f"{float(v):.6g}"
 
 
+def _value(v) -> str:
+    """An option's default as written in Python (floats shortened like the parameters')."""
+    return _num(v) if isinstance(v, float) else repr(v)
+
+
 def _range(info) -> str:
     lo, hi = info.min, info.max
     if lo is None and hi is None:
@@ -169,8 +175,9 @@ def page(short, cls) -> str:
              f"``{qual}`` -- based on "
              + ", ".join(f"``{b.__name__}``" for b in bases[:-1] if b is not Component)
              + (", " if len(bases) > 1 else "") + "``Component``.", ""]
-    sig = inspect.signature(cls.__init__)
-    lines += [f"Constructor: ``{cls.__name__}{str(sig).replace('(self, ', '(')}``", ""]
+    # the signature Component.__init_subclass__ states from the options (or a class's own)
+    sig = inspect.signature(cls)
+    lines += [f"Constructor: ``{cls.__name__}{sig}``", ""]
     lines += [".. rubric:: Description", ""] + _code(doc)
 
     lines += [".. rubric:: Equations", ""]
@@ -196,6 +203,18 @@ def page(short, cls) -> str:
         lines += _list_table(["name", "unit", "default", "valid range", "tunable",
                               "fit range (diagnosis)", "description"], rows,
                              [10, 8, 10, 14, 10, 12, 36])
+    else:
+        lines += ["(none)", ""]
+
+    lines += [".. rubric:: Options", ""]
+    options = cls.options()
+    if options:
+        lines += ["Build-time options (constructor keywords; changing one means building and "
+                  "compiling again):", ""]
+        rows = [[f"``{name}``", o.unit, "(required)" if o.required else _value(o.default),
+                 o.allowed(), o.description] for name, o in options.items()]
+        lines += _list_table(["name", "unit", "default", "valid values", "description"], rows,
+                             [12, 8, 12, 20, 48])
     else:
         lines += ["(none)", ""]
 

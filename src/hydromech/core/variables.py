@@ -250,13 +250,14 @@ class Option:
         """The valid values in words (for the error messages and the documentation)."""
         if self.choices is not None:
             return "one of " + ", ".join(repr(c) for c in self.choices)
-        parts = []
-        if self.kind is not None:
-            parts.append(_KINDS[self.kind])
+        bounds = []
         if self.min is not None:
-            parts.append(f"{'>=' if self.min_inclusive else '>'} {self.min:g}")
+            bounds.append(f"{'>=' if self.min_inclusive else '>'} {self.min:g}")
         if self.max is not None:
-            parts.append(f"{'<=' if self.max_inclusive else '<'} {self.max:g}")
+            bounds.append(f"{'<=' if self.max_inclusive else '<'} {self.max:g}")
+        parts = [_KINDS[self.kind]] if self.kind is not None else []
+        if bounds:
+            parts.append(" and ".join(bounds))
         if self.allow_none:
             parts.append("or None")
         return " ".join(parts) if parts else ("see the description" if self.validate else "any")
