@@ -18,7 +18,7 @@ import sys
 import numpy as np
 import sympy as sp
 
-from hydromech import Component, System
+from hydromech import REQUIRED, Component, Option, System
 from hydromech.components import hydraulic as hy
 from hydromech.components import signal as sg
 from hydromech.components import structure as st
@@ -50,16 +50,15 @@ class RealExpression(Component):
     """Signal source y = expr, an expression of other model variables (Modelica's
     RealExpression).  examples/multi_actuator_rig.py forms its load-cell forces with it (the
     rod masses lumped into the structure).  Ports: y"""
-
-    def __init__(self, name, expr, unit=""):
-        self._expr, self._unit = expr, unit
-        super().__init__(name)
+    expr = Option(REQUIRED, description="the output, a sympy expression of model variables")
+    unit = Option("", description="unit of the output y")
+    positional_args = ("expr", "unit")
 
     def setup(self):
-        self.y = self.output("y", self._unit)
+        self.y = self.output("y", self.unit)
 
     def equations(self):
-        return [sp.Eq(self.y.v, self._expr)]
+        return [sp.Eq(self.y.v, self.expr)]
 
 
 def build_rig(params: str | dict = "updated", *, interface: str = "rigid", friction: bool = True,
