@@ -202,7 +202,7 @@ class Option:
     parameters (and, where the class lists them in ``positional_args``, positionally after the
     name).
 
-    default: the value when the keyword is not given; :data:`REQUIRED` for an option without
+    default: the value when the keyword is not given; :data:`~hydromech.core.variables.REQUIRED` for an option without
     one.  unit, description: as for Param (documented in the component reference).
     kind: bool, int, float or str (inferred from the default when None, float for an option
     without a default but with a range; int accepts whole
