@@ -7,9 +7,9 @@ return the across variable (and its derivatives), the other the reverse:
 
     translational:  FlangeForceInput   force f in,  position s, velocity v, acceleration a out
                                        (the side that owns the inertia: a Mass on the flange)
-                    FlangeMotionInput  s, v, a in,  reaction force f out
+                    FlangeMotionInput  position s in, reaction force f out
                                        (the side that computes the force from a compliance)
-                    DamperToMotionInput  viscous part of that compliance, from the velocity in
+                    DamperToMotionInput  the viscous part of that compliance: velocity v in
     hydraulic:      PortFlowInput      flow q in,   pressure p out   (the side with a volume)
                     PortPressureInput  pressure p in, flow q out     (the side with a resistance)
 
@@ -20,7 +20,7 @@ On a flange the motion-receiving side therefore holds the compliant element (the
 interface spring): its force c (s_in - s) + d (v_in - s') [N] is algebraic in the position and
 velocity inputs, and s, s' are the states of the local mass.  A Mass, or a Damper written with
 der(flange.s), attached directly to a FlangeMotionInput would need the derivative of the input
-and the compiler refuses it (naming the input); the damping goes through DamperToMotionInput.
+and the compiler refuses it; the damping goes through DamperToMotionInput.
 Likewise a PortPressureInput must face a resistance (an orifice: q algebraic in p_in), a
 PortFlowInput a capacitance (a volume: p' = E/V q).
 
@@ -68,8 +68,8 @@ class FlangeForceInput(Component):
 
 
 class FlangeMotionInput(Component):
-    """Flange whose motion is prescribed by input signals; the reaction force is the output
-    (the compliance side of a cut).
+    """Flange whose position is prescribed by an input signal; the reaction force is the
+    output (the compliance side of a cut).
 
         flange.s = s [m],   f = flange.f [N]
 
@@ -77,19 +77,17 @@ class FlangeMotionInput(Component):
     positive in +s: a Spring between a fixed point at 0 and ``flange`` gives
     f = -c (s - s_rel0).  Only elements algebraic in the flange position may be attached (a
     Spring): the flange's velocity would be the derivative of an input, which a sampled input
-    does not have.  The velocity and acceleration inputs travel with the position so the
-    remote side's motion is available whole: ``v`` feeds a DamperToMotionInput for the viscous
-    part of the compliance, ``a`` is there for an element that needs it (none in the library
-    does) and may be left at 0.
+    does not have, and the compiler refuses a Mass here.  The remote velocity, for
+    the viscous part of the compliance, enters through a DamperToMotionInput beside it; no
+    element needs the remote acceleration, so none is taken (FlangeForceInput still offers it,
+    for a master that extrapolates).
 
-    Ports: flange; s (signal input, m), v (input, m/s), a (input, m/s2); f (output, N)
+    Ports: flange; s (signal input, m); f (signal output, N)
     """
 
     def setup(self):
         self.flange = self.add_port(Flange, "flange")
         self.s = self.input("s", "m", "prescribed flange position", nominal=1e-3)
-        self.v = self.input("v", "m/s", "prescribed flange velocity", nominal=1e-2)
-        self.a = self.input("a", "m/s2", "prescribed flange acceleration", nominal=1.0)
         self.f = self.output("f", "N", "force on the prescribed body in +s", nominal=1e3)
 
     def equations(self):
