@@ -154,3 +154,18 @@ def test_split_oscillator_converges_to_the_closed_form_at_first_order_under_jaco
     order = np.log2(errors[0] / errors[1])
     assert errors[1] < 0.05 * S0, errors
     assert order == pytest.approx(1.0, abs=0.15), errors
+
+
+def test_split_oscillator_converges_at_second_order_with_extrapolated_inputs(export):
+    # the inputs continued linearly (fmi2SetRealInputDerivatives from the last two exchanges)
+    from cosim_split import run_master
+    a, b = split_oscillator()
+    fmus = {"mass": export(a), "spring": export(b)}
+    conns = [("mass", "s", "spring", "s"), ("spring", "f", "mass", "F")]
+    errors = []
+    for h in (2e-3, 1e-3):
+        t, res, ok = run_master(fmus, conns, h, 2.0, [("mass", "s")], extrapolate=True)
+        assert ok
+        errors.append(np.max(np.abs(res[("mass", "s")] - S0 * np.cos(2 * np.pi * t))))
+    assert errors[1] < 1e-3 * S0, errors
+    assert np.log2(errors[0] / errors[1]) == pytest.approx(2.0, abs=0.15), errors
