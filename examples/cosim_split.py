@@ -23,7 +23,7 @@ communication step, for three fmpy masters (Jacobi and Gauss-Seidel with inputs 
 step; Jacobi with the inputs extrapolated linearly through fmi2SetRealInputDerivatives),
 friction on and off, then libcosim's fixed-step algorithm on the same FMUs, and last the line
 ``cosim vs monolithic: NRMSE x_piston <v>, F_loadcell <v>, comm step <h> s`` for the largest
-step at which the extrapolating Jacobi master is stable without friction (with friction on,
+step up to which the extrapolating Jacobi master is stable without friction (with friction on,
 the stick-slip chatter of the updated rig amplifies any perturbation, so the error there
 measures that sensitivity more than the coupling).
 """
@@ -321,19 +321,21 @@ def main(argv=None):
         for label, method, extrap in (("jacobi", "jacobi", False),
                                       ("gauss-seidel", "gauss-seidel", False),
                                       ("jacobi+extrap", "jacobi", True)):
+            stable_so_far = True
             for h in steps:
                 t, res, ok = run_master({"beam": paths["beam"], "actuator": paths["actuator"]},
                                         SPLIT_CONNECTIONS, h, args.t_end, record, method=method,
                                         order=["beam", "actuator"], extrapolate=extrap)
                 if not ok:
                     _row(label, h, ["unstable"] * 2)
+                    stable_so_far = False
                     continue
                 ex, ef = errors(t, res)
                 _row(label, h, [ex, ef])
                 if label == "jacobi":
                     jacobi[h] = (t, res)
-                if extrap and not friction:
-                    final = (ex, ef, h)
+                if extrap and not friction and stable_so_far:
+                    final = (ex, ef, h)       # the largest step of the stable range from below
         if args.no_libcosim:
             continue
         for h in steps:
