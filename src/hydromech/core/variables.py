@@ -200,7 +200,9 @@ class Option:
     building (and compiling) again.  On an instance the attribute is the option's value (a
     plain Python value: ``self.exact``).  The constructor takes options as keywords beside the
     parameters (and, where the class lists them in ``positional_args``, positionally after the
-    name).
+    name).  Written into an equation an option is a bare number, which the compiler's unit
+    check takes as dimensionless: a dimensional constant of the physics is a Param, while an
+    option's unit documents a start value or a datum.
 
     default: the value when the keyword is not given; :data:`~hydromech.core.variables.REQUIRED` for an option without
     one.  unit, description: as for Param (documented in the component reference).
