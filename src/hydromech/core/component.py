@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import inspect
 import re
+import warnings
 
 import sympy as sp
 
@@ -35,6 +36,12 @@ class Component:
 
     #: option or parameter names the constructor accepts positionally after ``name``
     positional_args: tuple[str, ...] = ()
+    #: deprecated keyword spellings {old: new}: the old one still works, with a
+    #: DeprecationWarning (``Orifice("o", Cd=0.6)`` means ``C_d=0.6``)
+    param_aliases: dict[str, str] = {}
+    #: parameters/options whose defaults come from the ``fluid`` option (a
+    #: hydromech.components.fluid.Fluid): {parameter or option name: Fluid field}
+    fluid_fields: dict[str, str] = {}
 
     def __init_subclass__(cls, **kwargs):
         super().__init_subclass__(**kwargs)
@@ -69,7 +76,23 @@ class Component:
                 raise ModelError(f"{cls.__name__} '{name}': {key} given both positionally "
                                  "and as a keyword")
             kwargs[key] = value
+        for old, new in cls.param_aliases.items():
+            if old in kwargs:
+                warnings.warn(f"{cls.__name__} '{name}': the keyword {old} is deprecated; "
+                              f"write {new}", DeprecationWarning, stacklevel=2)
+                if new in kwargs:
+                    raise ModelError(f"{cls.__name__} '{name}': {old} and {new} are the same "
+                                     f"parameter; give {new} only")
+                kwargs[new] = kwargs.pop(old)
         declared, options = self.param_declarations(), self.option_declarations()
+        if cls.fluid_fields and "fluid" in options:
+            # the keywords as given, so that a System's fluid can rebuild the component
+            self._given = dict(kwargs)
+            fluid = options["fluid"].convert(kwargs.get("fluid"),
+                                             f"{cls.__name__} '{name}': option fluid")
+            if fluid is not None:       # the fluid sets defaults; explicit keywords win
+                for key, fname in cls.fluid_fields.items():
+                    kwargs.setdefault(key, getattr(fluid, fname))
         for oname, decl in options.items():
             if oname in kwargs:
                 value = decl.convert(kwargs.pop(oname),
@@ -171,6 +194,18 @@ class Component:
         attributes) and before the parameters are; ``params`` holds the parameter keywords
         given, which an override may read or edit (a datasheet converted to parameters).
         Override in subclasses; the default does nothing."""
+
+    def use_fluid(self, fluid) -> bool:
+        """Give this component the fluid ``fluid`` (a System's medium) unless it was built
+        with a ``fluid`` of its own or takes none: it is built again in place with the same
+        keywords and ``fluid=fluid``, so explicit keyword values still win.  Returns whether
+        it changed.  Call it before the component is connected (System.add does); start
+        values changed with set_start before are rebuilt from the options."""
+        if not self.fluid_fields or "fluid" not in self.option_declarations() \
+                or getattr(self, "fluid", None) is not None:
+            return False
+        self.__init__(self.name, **{**self._given, "fluid": fluid})
+        return True
 
     def check_parameters(self) -> None:
         """Checks of the parameter values against each other (``lower < upper``), run once

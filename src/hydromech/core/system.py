@@ -27,9 +27,14 @@ class System:
     >>> sys = System("msd")
     >>> m = sys.add(Mass("m", m=2.0))
     >>> sys.connect(m.flange, k.flange_a)
+
+    fluid: the circuit's medium (a hydromech.components.fluid.Fluid, default None).  Every
+    hydraulic component added afterwards that was not given a ``fluid`` of its own takes it:
+    its rho, E, nu (and the air of Volumes and cylinders) default to the fluid's, while
+    values given to the component as keywords still win.
     """
 
-    def __init__(self, name: str, description: str = ""):
+    def __init__(self, name: str, description: str = "", fluid=None):
         if not isinstance(name, str) or not _NAME.match(name):
             raise ModelError(f"system name {name!r} must be an identifier (letters, digits, _)")
         self.name = name
@@ -39,6 +44,12 @@ class System:
         self.inputs: dict[str, RealOutput] = {}    # top-level inputs drive component inputs
         self.outputs: dict[str, tuple[VarInfo, sp.Expr]] = {}
         self._iface = _Interface()
+        if fluid is not None:
+            from ..components.fluid import Fluid
+            if not isinstance(fluid, Fluid):
+                raise ModelError(f"system '{name}': fluid = {fluid!r} must be a "
+                                 "hydromech.components.fluid.Fluid")
+        self.fluid = fluid
 
     # ---- building -------------------------------------------------------------------------
     def add(self, component: Component) -> Component:
@@ -49,6 +60,9 @@ class System:
                 or component.name in self.outputs:
             raise ModelError(f"system '{self.name}': a component or variable named "
                              f"'{component.name}' already exists")
+        fluid = getattr(self, "fluid", None)
+        if fluid is not None:
+            component.use_fluid(fluid)
         self.components[component.name] = component
         return component
 

@@ -258,6 +258,8 @@ class Option:
         parts = [_KINDS[self.kind]] if self.kind is not None else []
         if bounds:
             parts.append(" and ".join(bounds))
+        if not parts and self.validate is not None and self.allow_none:
+            return "see the description, or None"
         if self.allow_none:
             parts.append("or None")
         return " ".join(parts) if parts else ("see the description" if self.validate else "any")
