@@ -8,11 +8,37 @@ from __future__ import annotations
 from sympy import Eq, Max, Rational, pi, sqrt
 
 from ..core import Component, Flange, HydraulicPort, ModelError, Option, Param
+from .fluid import as_fluid, entrained_air_bulk_modulus
 from .signal import saturate
 from .translational import stop_force
 
 #: [Pa] atmospheric pressure: gauge pressures below -P_ATM are below absolute vacuum
 P_ATM = 101325.0
+
+
+def fluid_option():
+    """The ``fluid`` option of a hydraulic component (see hydromech.components.fluid)."""
+    return Option(None, "", "the hydraulic fluid (a hydromech.components.fluid.Fluid): sets the "
+                  "defaults of rho, E, nu and the entrained air", validate=as_fluid)
+
+
+def air_options():
+    """The build-time entrained-air options (air_fraction, n_poly, p_atm, p_min) of Volume and
+    DoubleActingCylinder."""
+    return (
+        Option(0.0, "", "entrained air volume fraction at atmospheric pressure "
+               "(build-time; 0: constant bulk modulus E)", min=0.0, max=1.0,
+               max_inclusive=False),
+        Option(1.0, "", "polytropic index of the entrained air", min=1.0, max=1.4),
+        Option(P_ATM, "Pa", "atmospheric pressure of the air law", min=0.0,
+               min_inclusive=False),
+        Option(1e3, "Pa", "absolute pressure floor of the air law", min=0.0,
+               min_inclusive=False))
+
+
+#: the fluid fields of a component with oil compliance (Volume, cylinders)
+_COMPLIANCE_FIELDS = {"E": "E", "air_fraction": "air_fraction", "n_poly": "n_poly",
+                      "p_atm": "p_atm"}
 
 
 class TwoPort(Component):
@@ -43,35 +69,43 @@ class Orifice(TwoPort):
 
     Parameters:
         area [m2]      opening area (>= 0)
-        Cd [-]         discharge coefficient
-        rho [kg/m3]    fluid density
+        C_d [-]        discharge coefficient (the keyword Cd is a deprecated alias)
+        rho [kg/m3]    fluid density (default from ``fluid``)
         dp_lam [Pa]    pressure below which the square root is regularised
+    Options: fluid (a Fluid: the default of rho)
     Ports: port_a, port_b
     """
     area = Param(1e-6, "m2", "opening area", min=0.0, fit=(0.3, 3.0))
-    Cd = Param(0.611, "", "discharge coefficient", min=0.0, min_inclusive=False)
+    C_d = Param(0.611, "", "discharge coefficient", min=0.0, min_inclusive=False)
     rho = Param(855.6, "kg/m3", "fluid density", min=0.0, min_inclusive=False)
     dp_lam = Param(1e3, "Pa", "regularisation pressure of the square root", min=0.0,
                    min_inclusive=False)
+    fluid = fluid_option()
+    param_aliases = {"Cd": "C_d"}
+    fluid_fields = {"rho": "rho"}
 
     def equations(self):
         return super().equations() + [
-            Eq(self.q, turbulent_flow(self.Cd, self.area, self.rho, self.dp, self.dp_lam))]
+            Eq(self.q, turbulent_flow(self.C_d, self.area, self.rho, self.dp, self.dp_lam))]
 
 
 class VariableOrifice(TwoPort):
     """Sharp-edged turbulent orifice whose opening area is a signal (a proportional valve land).
 
     Parameters:
-        Cd [-]         discharge coefficient
-        rho [kg/m3]    fluid density
+        C_d [-]        discharge coefficient (the keyword Cd is a deprecated alias)
+        rho [kg/m3]    fluid density (default from ``fluid``)
         dp_lam [Pa]    pressure below which the square root is regularised
+    Options: fluid (a Fluid: the default of rho)
     Ports: port_a, port_b; A (signal input, m2: the opening area, clipped at 0 from below)
     """
-    Cd = Param(0.611, "", "discharge coefficient", min=0.0, min_inclusive=False)
+    C_d = Param(0.611, "", "discharge coefficient", min=0.0, min_inclusive=False)
     rho = Param(855.6, "kg/m3", "fluid density", min=0.0, min_inclusive=False)
     dp_lam = Param(1e3, "Pa", "regularisation pressure of the square root", min=0.0,
                    min_inclusive=False)
+    fluid = fluid_option()
+    param_aliases = {"Cd": "C_d"}
+    fluid_fields = {"rho": "rho"}
 
     def setup(self):
         super().setup()
@@ -80,7 +114,7 @@ class VariableOrifice(TwoPort):
     def equations(self):
         area = Max(self.A.v, 0)
         return super().equations() + [
-            Eq(self.q, turbulent_flow(self.Cd, area, self.rho, self.dp, self.dp_lam))]
+            Eq(self.q, turbulent_flow(self.C_d, area, self.rho, self.dp, self.dp_lam))]
 
 
 class LaminarResistance(TwoPort):
@@ -111,11 +145,18 @@ class Tank(PressureSource):
 
 
 class Volume(Component):
-    """Compressible fixed volume of oil: dp/dt = E / V * q.
+    """Compressible fixed volume of oil: dp/dt = E_eff(p) / V * q.
+
+    Without entrained air (air_fraction = 0, the default) E_eff = E, constant.  With an air
+    fraction it is the air-oil law of ``fluid.entrained_air_bulk_modulus`` (the one of
+    EntrainedAirCylinder), its air_fraction, n_poly, p_atm, p_min being build-time options.
 
     Parameters:
         V [m3]     volume (> 0)
-        E [Pa]     bulk modulus (> 0)
+        E [Pa]     bulk modulus of the air-free oil (> 0; default from ``fluid``)
+    Options: p0 [Pa] start value of p; fluid (a Fluid: the defaults of E and of the air
+        options); air_fraction [-] (>= 0, < 1, default 0), n_poly [-], p_atm [Pa], p_min [Pa]:
+        the entrained-air law
     Variables: p [Pa] (start via p0)
     Ports: port
     """
@@ -124,7 +165,17 @@ class Volume(Component):
               fit=(0.3, 2.0))
 
     p0 = Option(0.0, "Pa", "initial pressure (start value of p)")
+    fluid = fluid_option()
+    air_fraction, n_poly, p_atm, p_min = air_options()
     positional_args = ("p0",)
+    fluid_fields = _COMPLIANCE_FIELDS
+
+    def bulk_modulus(self, p):
+        """Bulk modulus [Pa] at gauge pressure p [Pa]: E, or the entrained-air law."""
+        if self.air_fraction == 0:
+            return self.E
+        return entrained_air_bulk_modulus(self.E, p, self.air_fraction, self.n_poly,
+                                          self.p_atm, self.p_min)
 
     def setup(self):
         self.port = self.add_port(HydraulicPort, "port")
@@ -132,7 +183,8 @@ class Volume(Component):
                                state_select="prefer", min=-P_ATM)   # vacuum: cavitation
 
     def equations(self):
-        return [Eq(self.port.p, self.p), Eq(self.der(self.p), self.E / self.V * self.port.q)]
+        return [Eq(self.port.p, self.p),
+                Eq(self.der(self.p), self.bulk_modulus(self.p) / self.V * self.port.q)]
 
 
 class Piston(Component):
@@ -184,6 +236,9 @@ class DoubleActingCylinder(Component):
         K_stop [N/m]         end-stop contact stiffness (>= 0)
         D_stop [N s/m]       end-stop contact damping (>= 0)
         C_leak [m3/(s Pa)]   cross-piston leakage coefficient, A to B (>= 0, default 0)
+    Options: p_A0, p_B0 [Pa] start pressures; fluid (a Fluid: the defaults of E and of the air
+        options); air_fraction [-] (default 0: constant E), n_poly, p_atm, p_min: a build-time
+        entrained-air law as on Volume (EntrainedAirCylinder makes them fittable parameters)
     Variables: p_A, p_B [Pa] chamber pressures (start via p_A0, p_B0), x [m] rod position,
         v [m/s] rod velocity, F_stop [N] end-stop force on the rod, q_leak [m3/s] leakage A -> B
     Ports: port_A, port_B (hydraulic), flange (rod, translational)
@@ -204,7 +259,10 @@ class DoubleActingCylinder(Component):
 
     p_A0 = Option(0.0, "Pa", "initial pressure in chamber A (start value of p_A)")
     p_B0 = Option(0.0, "Pa", "initial pressure in chamber B (start value of p_B)")
+    fluid = fluid_option()
+    air_fraction, n_poly, p_atm, p_min = air_options()
     positional_args = ("p_A0", "p_B0")
+    fluid_fields = _COMPLIANCE_FIELDS
 
     def check_parameters(self):
         name = self.name
@@ -229,8 +287,12 @@ class DoubleActingCylinder(Component):
         self.q_leak = self.variable("q_leak", "m3/s", "cross-piston leakage A -> B", nominal=1e-6)
 
     def bulk_modulus(self, p):
-        """Bulk modulus [Pa] of the oil in a chamber at gauge pressure p [Pa]: constant E."""
-        return self.E
+        """Bulk modulus [Pa] of the oil in a chamber at gauge pressure p [Pa]: constant E, or
+        the entrained-air law when the air_fraction option is > 0."""
+        if self.air_fraction == 0:
+            return self.E
+        return entrained_air_bulk_modulus(self.E, p, self.air_fraction, self.n_poly,
+                                          self.p_atm, self.p_min)
 
     def equations(self):
         A_p, V_0, x, v = self.A_p, self.V_0, self.x, self.v
@@ -258,6 +320,9 @@ class EntrainedAirCylinder(DoubleActingCylinder):
     Merritt's hydraulic control systems); alpha = 0 gives E.  P is floored at p_min so a
     chamber drawn towards vacuum keeps a finite stiffness.
 
+    Its air_fraction, n_poly, p_atm and p_min are FMU parameters (fittable), not the build-time
+    options of DoubleActingCylinder; a ``fluid`` sets their defaults all the same.
+
     Parameters (besides those of DoubleActingCylinder):
         air_fraction [-]   alpha, air volume per mixture volume at p_atm (>= 0, < 1)
         n_poly [-]         polytropic index of the air (1 isothermal, 1.4 adiabatic)
@@ -273,10 +338,10 @@ class EntrainedAirCylinder(DoubleActingCylinder):
                   min_inclusive=False)
 
     def bulk_modulus(self, p):
-        """E_eff [Pa] at gauge pressure p [Pa] (see the class docstring)."""
-        P = Max(p + self.p_atm, self.p_min)
-        a = self.air_fraction * (self.p_atm / P) ** (1 / self.n_poly)
-        return self.E * (1 + a) / (1 + a * self.E / (self.n_poly * P))
+        """E_eff [Pa] at gauge pressure p [Pa] (see the class docstring): the law of
+        fluid.entrained_air_bulk_modulus with this cylinder's (tunable) parameters."""
+        return entrained_air_bulk_modulus(self.E, p, self.air_fraction, self.n_poly,
+                                          self.p_atm, self.p_min)
 
 
 class ServoValve4Way(Component):
@@ -298,7 +363,7 @@ class ServoValve4Way(Component):
         A_port [m2]     opening area of one fully open land (> 0)
         A_leak [m2]     area of every land at x_v = 0 (underlap / leakage, >= 0, default 0)
         C_d [-]         discharge coefficient (> 0)
-        rho [kg/m3]     oil density (> 0)
+        rho [kg/m3]     oil density (> 0; default from ``fluid``)
         dp_lam [Pa]     regularisation pressure of the square root (> 0)
         f_v [Hz]        spool natural frequency (> 0)
         D_v [-]         spool damping ratio (> 0)
@@ -322,7 +387,9 @@ class ServoValve4Way(Component):
     K_v = Param(1.0, "1/V", "spool static gain")
 
     x_v0 = Option(0.0, "", "initial normalised spool position (start value of x_v)")
+    fluid = fluid_option()
     positional_args = ("x_v0",)
+    fluid_fields = {"rho": "rho"}
 
     def setup(self):
         self.port_P = self.add_port(HydraulicPort, "port_P")

@@ -8,7 +8,7 @@ import math
 from sympy import Eq, Piecewise, Rational, pi
 
 from ..core import Component, HydraulicPort, ModelError, Option, Param
-from .hydraulic import P_ATM
+from .hydraulic import P_ATM, fluid_option
 
 #: the ends of a Line: 'a' a flow path at the port (the port takes its pressure from outside),
 #: 'v' a volume at the port (the line gives the port its pressure); Modelica.Fluid's names
@@ -88,7 +88,8 @@ class Line(Component):
         Re_lam, Re_turb [-]  ends of the laminar-turbulent transition (0 < Re_lam < Re_turb)
     Constructor: n (segments, >= 1), ends ('a_v_b' default, 'av_vb', 'a_vb', 'av_b'),
         friction ('blasius' or 'laminar'), p0 [Pa] and q0 [m3/s] start pressure and flow
-        of every lump
+        of every lump; fluid (a Fluid: the defaults of rho, nu and E_eff, the last the oil's
+        E, so a wall's compliance needs E_eff given explicitly)
     Variables: p1 .. p<m> [Pa] volume pressures from port_a to port_b, q1 .. q<k> [m3/s]
         path flows (positive towards port_b)
     Ports: port_a, port_b
@@ -106,6 +107,10 @@ class Line(Component):
                     min_inclusive=False)
 
     n = Option(4, "", "number of segments", min=1)
+    fluid = fluid_option()
+    # the fluid's E is the oil's: a wall's compliance is for E_eff given explicitly
+    # (effective_bulk_modulus)
+    fluid_fields = {"rho": "rho", "nu": "nu", "E_eff": "E"}
     ends = Option("a_v_b", description="what each port is: 'a' a flow path (the port takes "
                   "its pressure from outside), 'v' a volume (the port has the line's pressure)",
                   choices=END_LAYOUTS)

@@ -17,7 +17,7 @@ from __future__ import annotations
 from sympy import Eq, Piecewise, Rational, pi, sqrt
 
 from ..core import Component, HydraulicPort, ModelError, Option, Param, RotationalFlange
-from .hydraulic import P_ATM, TwoPort, turbulent_flow
+from .hydraulic import P_ATM, TwoPort, fluid_option, turbulent_flow
 from .signal import saturate
 
 
@@ -158,7 +158,7 @@ class CheckValve(TwoPort):
         dp_open [Pa]     pressure rise above cracking to full opening (> 0)
         A_max [m2]       fully open area (> 0)
         A_leak [m2]      leakage area of the closed valve (>= 0, < A_max)
-        C_d [-], rho [kg/m3], dp_lam [Pa]   as in hydraulic.Orifice
+        C_d [-], rho [kg/m3], dp_lam [Pa]   as in hydraulic.Orifice (option fluid: the default of rho)
     Variables: q [m3/s], dp [Pa], A [m2] opening area
     Ports: port_a (inlet), port_b (outlet)
     """
@@ -171,6 +171,8 @@ class CheckValve(TwoPort):
     rho = Param(855.6, "kg/m3", "fluid density", min=0.0, min_inclusive=False)
     dp_lam = Param(1e3, "Pa", "regularisation pressure of the square root", min=0.0,
                    min_inclusive=False)
+    fluid = fluid_option()
+    fluid_fields = {"rho": "rho"}
 
     def check_parameters(self):
         name = self.name

@@ -14,7 +14,7 @@ from math import sqrt as _sqrt
 from sympy import Eq, Max
 
 from ..core import REQUIRED, Component, HydraulicPort, ModelError, Option, Param
-from .hydraulic import ServoValve4Way, TwoPort, turbulent_flow
+from .hydraulic import ServoValve4Way, TwoPort, fluid_option, turbulent_flow
 from .signal import saturate
 
 
@@ -52,7 +52,7 @@ class DirectionalValve43(Component):
         x_max [m]          spool travel at full command (> 0)
         lap [m]            land lap: > 0 overlap, < 0 underlap (|lap| < x_max)
         G_leak [m3/(s Pa)] laminar clearance leakage of each land (>= 0)
-        C_d [-], rho [kg/m3], dp_lam [Pa]   as in hydraulic.Orifice
+        C_d [-], rho [kg/m3], dp_lam [Pa]   as in hydraulic.Orifice (option fluid: the default of rho)
         T_s [s]            spool time constant (> 0; used with spool_dynamics=True)
     Variables: x [m] spool position, q_PA, q_AT, q_PB, q_BT [m3/s] land flows
     Ports: port_P (supply), port_T (tank), port_A, port_B (hydraulic); u (signal input, -);
@@ -75,7 +75,9 @@ class DirectionalValve43(Component):
     spool_dynamics = Option(False, description="a first-order spool lag of time constant "
                             "T_s; False: the spool follows the command at once")
     x0 = Option(0.0, "m", "initial spool position (start value of x)")
+    fluid = fluid_option()
     positional_args = ("spool_dynamics", "x0")
+    fluid_fields = {"rho": "rho"}
 
     def check_parameters(self):
         name = self.name
@@ -142,7 +144,7 @@ class PressureReducingValve(TwoPort):
         dp_reg [Pa]     regulation range: the rise above p_set that closes it fully (> 0)
         A_max [m2]      open area (> 0)
         A_leak [m2]     leakage area of the closed valve (>= 0, < A_max)
-        C_d [-], rho [kg/m3], dp_lam [Pa]   as in hydraulic.Orifice
+        C_d [-], rho [kg/m3], dp_lam [Pa]   as in hydraulic.Orifice (option fluid: the default of rho)
     Variables: q [m3/s] flow port_a -> port_b, dp [Pa], A [m2] opening area
     Ports: port_a (supply), port_b (reduced outlet)
     """
@@ -156,6 +158,8 @@ class PressureReducingValve(TwoPort):
     rho = Param(855.6, "kg/m3", "fluid density", min=0.0, min_inclusive=False)
     dp_lam = Param(1e3, "Pa", "regularisation pressure of the square root", min=0.0,
                    min_inclusive=False)
+    fluid = fluid_option()
+    fluid_fields = {"rho": "rho"}
 
     def check_parameters(self):
         name = self.name
