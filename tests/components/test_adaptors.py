@@ -105,7 +105,7 @@ def test_volume_on_port_flow_input_integrates_E_over_V_times_q(export):
 def test_orifice_on_port_pressure_input_passes_the_orifice_law(export):
     s = System("orifice_pressure_input")
     cut = s.add(ad.PortPressureInput("cut"))
-    orifice = s.add(hy.Orifice("o", area=2e-6, Cd=0.6, rho=850.0, dp_lam=1e3))
+    orifice = s.add(hy.Orifice("o", area=2e-6, C_d=0.6, rho=850.0, dp_lam=1e3))
     tank = s.add(hy.Tank("tank"))
     s.connect(cut.port, orifice.port_a)
     s.connect(orifice.port_b, tank.port)
