@@ -393,3 +393,24 @@ def test_signal_mode_matches_the_second_order_response():
     poles = np.sort_complex(np.linalg.eigvals(A))
     ref = np.sort_complex(np.roots([1, 2 * 0.1 * w, w * w]))
     assert poles == pytest.approx(ref)
+
+
+def test_every_candidate_model_starts_where_the_model_starts(tmp_path):
+    """A candidate that attaches a body (a resonator, friction to ground) must not move the
+    model's initial state: the free-swinging pendulum released at -0.5 rad with 0.3 rad/s
+    starts there in every candidate model (a structural mode on the pendulum used to start it
+    at 0 rad, its resonator's angle having taken the pendulum's place as the state)."""
+    import hydromech
+    import servo_pendulum
+    model = servo_pendulum.build(phi0=-0.5, w0=0.3)
+    ctx = Context(outputs=["phi"], inputs=[], scale={"phi": 0.5}, units={"phi": "rad"},
+                  duration=5.0, dt=1e-2)
+    built = [c for c in candidates_for(model, ctx) if c.build]
+    assert {c.effect for c in built} >= {"friction", "structural_mode"}
+    for k, c in enumerate(built):
+        fmu = c.build(model).export_fmu(tmp_path / f"c{k}.fmu")
+        r = hydromech.simulate(fmu, stop_time=0.01, output=["pendulum.phi", "pendulum.w"],
+                               output_interval=0.01,
+                               start_values={p.name: p.initial for p in c.params})
+        assert r["pendulum.phi"][0] == pytest.approx(-0.5), c.key
+        assert r["pendulum.w"][0] == pytest.approx(0.3), c.key
