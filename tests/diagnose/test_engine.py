@@ -187,3 +187,28 @@ def test_the_whole_record_gate_leaves_a_round_to_the_runners_up_in_criterion_ord
     new, effect, lost = engine._first_passing(
         choice.queue, gate({"a": "gain", "b": "", "d": ""}))
     assert (new, effect, lost, asked) == (None, None, ["effect a"], ["a"])
+
+
+def test_a_fit_on_the_physical_limit_of_its_effect_is_no_finding():
+    """A parameter on a bound its range cannot be widened past (a mode's damping at its
+    limit: no resonance left) takes the fit out of the ranking, whatever it explains; a bound
+    a widening could still move is a search range, and the fit stays (marked at_bound)."""
+    from hydromech.diagnose import engine
+    from hydromech.diagnose.candidates import FitParam
+    from hydromech.diagnose.fitting import at_physical_limit
+    zeta = FitParam("m.zeta", 1e-3, 0.5, 0.05, limit=(0.0, 2.0))
+    assert at_physical_limit(zeta, 2.0, 1e-3, 2.0)          # widened up to the limit
+    assert not at_physical_limit(zeta, 0.5, 1e-3, 0.5)      # could still be widened
+    assert not at_physical_limit(zeta, 1.0, 1e-3, 2.0)      # inside
+    level = FitParam("f.F_c", 1.0, 100.0, 10.0, limit=(0.0, float("inf")))
+    assert not at_physical_limit(level, 1.0, 1.0, 100.0)    # a log scale: /10 is always there
+    fixed = FitParam("p.k", 0.5, 2.0, 1.0, log=False)        # no limit: the range is the limit
+    assert at_physical_limit(fixed, 2.0, 0.5, 2.0)
+    mode, friction = _fake_fit("mode", 50.0, 2.0), _fake_fit("friction", 90.0, 3.0)
+    mode[0].at_bound, mode[0].at_limit = ["mode.a"], ["mode.a"]
+    log = []
+    choice = engine._choose({r.key: r for r, _ in (mode, friction)},
+                            [mode[1], friction[1]], 1000, 1.0, log)
+    assert choice.winner[1].component == "friction"
+    assert [c.component for _, c in choice.ranked] == ["friction"]
+    assert any("physical limit" in line for line in log)

@@ -696,6 +696,12 @@ def _choose(results, cands, n_valid, ratio, log) -> _Choice:
             log.append(f"  {c.key}: its two levels agree within their uncertainty: the "
                        "simpler effect")
             continue
+        if r.at_limit:
+            # the data ask the effect for what its physics cannot be (a mode damped past
+            # critical, a fraction of one): whatever it explains, it is not this effect
+            log.append(f"  {c.key}: {', '.join(r.at_limit)} ended on the physical limit of "
+                       "the effect, no finding")
+            continue
         ranked.append((r, c))
     ranked.sort(key=lambda rc: rc[0].sse_valid)
     if not ranked:

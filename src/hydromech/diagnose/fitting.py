@@ -71,6 +71,9 @@ class FitResult:
     ranges: dict = field(default_factory=dict)
     #: fitted parameters that sit on a bound of their final range
     at_bound: list = field(default_factory=list)
+    #: of those, the ones whose bound is their physical limit (the range cannot be widened
+    #: past it): the data ask for more than the effect's physics allows
+    at_limit: list = field(default_factory=list)
 
 
 class Runners:
@@ -475,7 +478,17 @@ def fit_within_limits(problem: Problem, cand, x0=None, max_nfev: int = 30) -> Fi
     if r.ok:
         r.at_bound = [p.name for p in cand.params
                       if on_bound(p, r.values[p.name], *r.ranges[p.name])]
+        r.at_limit = [p.name for p in cand.params if p.name in r.at_bound
+                      and at_physical_limit(p, r.values[p.name], *r.ranges[p.name])]
     return r
+
+
+def at_physical_limit(p, value, lower, upper) -> bool:
+    """Whether ``value`` sits on a bound of the range [lower, upper] that is p's physical
+    limit: no widening (:func:`_widened`) can move it (a range without a declared limit is
+    the limit itself)."""
+    side = on_bound(p, value, lower, upper)
+    return bool(side) and _widened(replace(p, lower=lower, upper=upper), side) is None
 
 
 def criterion(sse_valid: float, n_valid: int, k: int, n_eff_ratio: float) -> float:
