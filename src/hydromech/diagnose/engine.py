@@ -47,7 +47,6 @@ MAX_FIT_RATE = 1000.0       # Hz: the fit grid is the recording decimated to at 
 N_BLOCKS = 6                # interleaved blocks over the whole record: even fit, odd judge
 MIN_COHERENCE = 0.7         # the fit band ends where the model stops being reproducible
 MODEL_TOLERANCE = 0.005     # relative to a channel's spread: what no engineer calls a mismatch
-PARAMETER_JITTER = 1e-3     # relative: no model's parameters are right to better than this
 NOISE_TOLERANCE = 0.1       # relative uncertainty of the noise estimate, allowed in the test
 AMBIGUITY = 2.0             # criterion difference the data cannot tell apart (BIC: "not worth
                             # more than a bare mention")
@@ -396,27 +395,7 @@ def _calibrate(setup: _Setup, problem: fitting.Problem, raw=None, values=None) -
     retuned = _run_raw(problem, values, rtol=(problem.rtol or 1e-6) * 0.1)
     f_sig = _signal_bands(setup.data, setup.noise, dt)
     f_rep = _reproducible_band(raw, retuned, dt)
-
-    def band_end(f_rep):
-        return float(np.clip(min(float(np.median(f_sig)), f_rep), min(3.0, 0.1 / dt), 0.4 / dt))
-
-    f_c = band_end(f_rep)
-    runs = [r for r in (raw, retuned) if r is not None]
-    band_noise = setup.noise * (1 + NOISE_TOLERANCE) * np.sqrt(min(1.0, 2 * f_c * dt))
-    # where the tolerance changes anything, the model chatters: its stick-slip phase is then
-    # hypersensitive to the parameters too (a 0.1 % change re-draws it where a tenfold
-    # tolerance may not), and no model's parameters are right to 0.1 %.  A realisation with
-    # every parameter moved by PARAMETER_JITTER (fixed seed) joins the tolerance's, and the
-    # band ends where either pair stops being coherent.  (A model that does not chatter
-    # never takes this path: its comparison is as before.)
-    if len(runs) == 2 and _chatters(replace(problem, sos=_lowpass(f_c, dt)), raw, retuned,
-                                    band_noise):
-        jittered = _run_raw(problem, _jittered(problem, values))
-        if jittered is not None:
-            runs.append(jittered)
-            f_rep = min(f_rep, _reproducible_band(raw, jittered, dt))
-            f_c = band_end(f_rep)
-            band_noise = setup.noise * (1 + NOISE_TOLERANCE) * np.sqrt(min(1.0, 2 * f_c * dt))
+    f_c = float(np.clip(min(float(np.median(f_sig)), f_rep), min(3.0, 0.1 / dt), 0.4 / dt))
     # where chaos, not noise, ends the time-domain band, channels that carry signal above it
     # are compared there in band powers
     chaotic = [j for j in range(len(out)) if f_sig[j] > 1.5 * f_c and f_rep < f_sig[j]]
@@ -425,13 +404,15 @@ def _calibrate(setup: _Setup, problem: fitting.Problem, raw=None, values=None) -
     p = replace(p, data=data)
     sim = p.filt(raw)
     # the irreducible error: sensor noise in the band, what a change of the solver's
-    # tolerance or a 0.1 % parameter jitter changes (stick-slip chatter drifts in phase: no
-    # model follows it sample by sample, so such channels must weigh less) and the stated
-    # model tolerance.  Where the model chatters, a fourth realisation (another tolerance) is
-    # drawn and the largest difference of the pairs taken: one perturbation may part the
-    # runs less than another does
+    # tolerance alone changes (stick-slip chatter drifts in phase: no model follows it sample
+    # by sample, so such channels must weigh less) and the stated model tolerance.  Where the
+    # tolerance changes anything, a third realisation (another tolerance) is drawn and the
+    # largest difference of the three pairs taken: one perturbation may part the runs less
+    # than another does
     n = raw.shape[0]
-    if len(runs) == 3:
+    runs = [r for r in (raw, retuned) if r is not None]
+    band_noise = setup.noise * (1 + NOISE_TOLERANCE) * np.sqrt(min(1.0, 2 * f_c * dt))
+    if len(runs) == 2 and np.any(np.std(p.filt(retuned) - sim, axis=0) > 0.1 * band_noise):
         third = _run_raw(problem, values, rtol=(problem.rtol or 1e-6) * 0.03)
         runs += [third] if third is not None else []
     zeros = np.zeros(len(out))
@@ -462,36 +443,8 @@ def _calibrate(setup: _Setup, problem: fitting.Problem, raw=None, values=None) -
     # (any perturbation, a tolerance or a 0.01 % parameter change, re-draws it): an effect
     # must pay more than that spread
     jitter = (float(np.std([fitting.sse(p, r, setup.valid) for r in runs], ddof=1))
-              if len(runs) >= 3 else 0.0)
+              if len(runs) == 3 else 0.0)
     return _Comparison(p, f_c, chaos_full, raw, jitter, chaos_dof)
-
-
-def _chatters(problem, raw, retuned, band_noise) -> bool:
-    """Whether a tenfold tolerance changes the model's band-limited response by more than a
-    tenth of the sensor noise in the band on any channel: a smooth model's does not."""
-    return bool(np.any(np.std(problem.filt(retuned) - problem.filt(raw), axis=0)
-                       > 0.1 * band_noise))
-
-
-def _jittered(problem, values=None, scale=PARAMETER_JITTER, seed=0) -> dict:
-    """The model's values (its FMU parameters' starts, ``values`` over them) with every real,
-    non-zero parameter multiplied by 1 + scale * N(0, 1), a fixed seed, within its declared
-    min/max.  The solver's settings and recorded inputs played back are left alone."""
-    md = fitting._runner(problem).md
-    rng = np.random.default_rng(seed)
-    out = {}
-    for v in md.modelVariables:
-        if (v.causality != "parameter" or v.type != "Real" or v.name.startswith("solver.")
-                or "_recorded" in v.name.split(".")[0]):
-            continue
-        x = float((values or {}).get(v.name, v.start if v.start is not None else 0.0))
-        if x == 0.0 or not np.isfinite(x):
-            continue
-        y = x * (1.0 + scale * rng.standard_normal())
-        lo = float(v.min) if v.min is not None else -np.inf
-        hi = float(v.max) if v.max is not None else np.inf
-        out[v.name] = float(np.clip(y, lo, hi))
-    return {**(values or {}), **out}
 
 
 # ---- step 3: is the model consistent with the recording? --------------------------------------
