@@ -344,6 +344,22 @@ class EntrainedAirCylinder(DoubleActingCylinder):
                                           self.p_atm, self.p_min)
 
 
+def four_land_flows(valve, A_plus, A_minus) -> list:
+    """The flow equations of a four-land spool valve (ports P, T, A, B; variables q_PA, q_AT,
+    q_PB, q_BT [m3/s]): A_plus [m2] opens P->A and B->T, A_minus [m2] opens P->B and A->T,
+    each land passing ``valve.land_flow(area, dp)``, and the port flows their sums."""
+    p_P, p_T, p_A, p_B = valve.port_P.p, valve.port_T.p, valve.port_A.p, valve.port_B.p
+    q = valve.land_flow
+    return [Eq(valve.q_PA, q(A_plus, p_P - p_A)),
+            Eq(valve.q_BT, q(A_plus, p_B - p_T)),
+            Eq(valve.q_PB, q(A_minus, p_P - p_B)),
+            Eq(valve.q_AT, q(A_minus, p_A - p_T)),
+            Eq(valve.port_P.q, valve.q_PA + valve.q_PB),
+            Eq(valve.port_T.q, -(valve.q_AT + valve.q_BT)),
+            Eq(valve.port_A.q, valve.q_AT - valve.q_PA),
+            Eq(valve.port_B.q, valve.q_BT - valve.q_PB)]
+
+
 class ServoValve4Way(Component):
     """Critically centred (optionally underlapped) 4-way servo valve: second-order spool
     dynamics and four sharp-edged turbulent lands (thesis section 4.2.2, RIG_SPEC section 3).
@@ -413,19 +429,9 @@ class ServoValve4Way(Component):
 
     def equations(self):
         w = 2 * pi * self.f_v
-        p_P, p_T, p_A, p_B = self.port_P.p, self.port_T.p, self.port_A.p, self.port_B.p
         A_plus = self.A_port * Max(self.x_v, 0) + self.A_leak    # lands P->A, B->T
         A_minus = self.A_port * Max(-self.x_v, 0) + self.A_leak  # lands P->B, A->T
-        q = self.land_flow
         return [Eq(self.x_cmd, saturate(self.K_v * self.u.v, -1, 1)),
                 Eq(self.der(self.x_v), self.v_v),
                 Eq(self.der(self.v_v) / w**2 + 2 * self.D_v * self.v_v / w + self.x_v, self.x_cmd),
-                Eq(self.y.v, self.x_v),
-                Eq(self.q_PA, q(A_plus, p_P - p_A)),
-                Eq(self.q_BT, q(A_plus, p_B - p_T)),
-                Eq(self.q_PB, q(A_minus, p_P - p_B)),
-                Eq(self.q_AT, q(A_minus, p_A - p_T)),
-                Eq(self.port_P.q, self.q_PA + self.q_PB),
-                Eq(self.port_T.q, -(self.q_AT + self.q_BT)),
-                Eq(self.port_A.q, self.q_AT - self.q_PA),
-                Eq(self.port_B.q, self.q_BT - self.q_PB)]
+                Eq(self.y.v, self.x_v)] + four_land_flows(self, A_plus, A_minus)

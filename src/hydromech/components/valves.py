@@ -14,7 +14,7 @@ from math import sqrt as _sqrt
 from sympy import Eq, Max
 
 from ..core import REQUIRED, Component, HydraulicPort, ModelError, Option, Param
-from .hydraulic import ServoValve4Way, TwoPort, fluid_option, turbulent_flow
+from .hydraulic import ServoValve4Way, TwoPort, fluid_option, four_land_flows, turbulent_flow
 from .signal import saturate
 
 
@@ -107,20 +107,9 @@ class DirectionalValve43(Component):
         target = self.x_max * saturate(self.u.v, -1, 1)
         spool = (Eq(self.T_s * self.der(self.x), target - self.x) if self.spool_dynamics
                  else Eq(self.x, target))
-        p_P, p_T, p_A, p_B = self.port_P.p, self.port_T.p, self.port_A.p, self.port_B.p
         A_plus = self.w * Max(self.x - self.lap, 0)      # lands P->A, B->T
         A_minus = self.w * Max(-self.x - self.lap, 0)    # lands P->B, A->T
-        q = self.land_flow
-        return [spool,
-                Eq(self.y.v, self.x),
-                Eq(self.q_PA, q(A_plus, p_P - p_A)),
-                Eq(self.q_BT, q(A_plus, p_B - p_T)),
-                Eq(self.q_PB, q(A_minus, p_P - p_B)),
-                Eq(self.q_AT, q(A_minus, p_A - p_T)),
-                Eq(self.port_P.q, self.q_PA + self.q_PB),
-                Eq(self.port_T.q, -(self.q_AT + self.q_BT)),
-                Eq(self.port_A.q, self.q_AT - self.q_PA),
-                Eq(self.port_B.q, self.q_BT - self.q_PB)]
+        return [spool, Eq(self.y.v, self.x)] + four_land_flows(self, A_plus, A_minus)
 
 
 class PressureReducingValve(TwoPort):
