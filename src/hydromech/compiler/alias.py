@@ -109,20 +109,15 @@ def _der_expr(expr):
 
 
 def _choose(a, b, variables, states, flat):
-    """(kept, dropped) for alias a = +-b: keep inputs, then states, then anything but outputs.
-    Of two states, the one that carries an initial state wins: a start value other than
-    zero (the library's default start) was given by the model (a Mass's s0, a drive's
-    set_start), and dropping it would start the model elsewhere; between two such, or two
-    zeros, the one its component prefers (a Mass's position rather than the connector
-    variable a sensor differentiates)."""
+    """(kept, dropped) for alias a = +-b: keep inputs, then states (those a component prefers
+    first: a Mass's position rather than the connector variable a sensor differentiates, so
+    the Mass's start value survives), then anything but outputs."""
     def rank(v):
         info = variables[v]
         if v in flat.inputs:
             return 0
         if v in states:
-            other = variables[b if v is a else a]
-            given = info.start != 0 and info.start != other.start and other.start == 0
-            return 0.8 if given else {"prefer": 0.9, "avoid": 1.5}.get(info.state_select, 1)
+            return {"prefer": 0.9, "avoid": 1.5}.get(info.state_select, 1)
         return _RANK.get(info.causality, 2)
     ra, rb = rank(a), rank(b)
     if ra == 0 and rb == 0:
