@@ -109,15 +109,13 @@ def _der_expr(expr):
 
 
 def _choose(a, b, variables, states, flat):
-    """(kept, dropped) for alias a = +-b: keep inputs, then states (those a component prefers
-    first: a Mass's position rather than the connector variable a sensor differentiates, so
-    the Mass's start value survives), then anything but outputs."""
+    """(kept, dropped) for alias a = +-b: keep inputs, then states, then anything but outputs."""
     def rank(v):
         info = variables[v]
         if v in flat.inputs:
             return 0
         if v in states:
-            return {"prefer": 0.9, "avoid": 1.5}.get(info.state_select, 1)
+            return 1 if info.state_select != "avoid" else 1.5
         return _RANK.get(info.causality, 2)
     ra, rb = rank(a), rank(b)
     if ra == 0 and rb == 0:
