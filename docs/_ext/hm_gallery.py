@@ -34,6 +34,8 @@ GALLERY = {
                          "a diagnosis with the full candidate library: 8.3 min on two "
                          "shared cores when the figure was made; the tutorial's step 4 runs "
                          "a short one during the build"),
+    "cosim_split.py": ("source", "", "three FMUs and a sweep of masters and communication "
+                       "steps, minutes; its table is in the README (Co-simulation)"),
     "multi_actuator_rig.py": ("source", "", "exports an N-actuator rig FMU (scale tests); "
                               "prints only timings"),
     "demo_rig_nofriction.py": ("source", "", "a MODEL.py for the command line "
