@@ -112,6 +112,12 @@ def check_range(owner, name, value, unit, lo, hi, lo_incl=True, hi_incl=True) ->
         raise ModelError(f"{where} = {value!r} is not a number") from None
     if not math.isfinite(value):
         raise ModelError(f"{where} = {value} must be finite")
+    check_bounds(where, value, unit, lo, hi, lo_incl, hi_incl)
+
+
+def check_bounds(where, value, unit, lo, hi, lo_incl=True, hi_incl=True) -> None:
+    """Raise ModelError '<where> = <value> <unit> must be >= lo' (or <=, >, <) when the
+    finite number ``value`` is outside [lo, hi] (None: no bound on that side)."""
     u = f" {unit}" if unit else ""
     if lo is not None and (value < lo or (value == lo and not lo_incl)):
         raise ModelError(f"{where} = {value:g}{u} must be {'>=' if lo_incl else '>'} {lo:g}")
@@ -309,14 +315,8 @@ class Option:
         elif self.kind is str and not isinstance(value, str):
             raise bad()
         if self.kind in (int, float):
-            u = f" {self.unit}" if self.unit else ""
-            lo, hi = self.min, self.max
-            if lo is not None and (value < lo or (value == lo and not self.min_inclusive)):
-                raise ModelError(f"{where} = {value:g}{u} must be "
-                                 f"{'>=' if self.min_inclusive else '>'} {lo:g}")
-            if hi is not None and (value > hi or (value == hi and not self.max_inclusive)):
-                raise ModelError(f"{where} = {value:g}{u} must be "
-                                 f"{'<=' if self.max_inclusive else '<'} {hi:g}")
+            check_bounds(where, value, self.unit, self.min, self.max, self.min_inclusive,
+                         self.max_inclusive)
         if self.validate is not None:
             try:
                 value = self.validate(value)
