@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import argparse
 import ctypes
-import math
 import os
 import sys
 import tempfile
@@ -186,15 +185,9 @@ def main(argv=None):
         lines.append((case, f"(|x_piston| <= {rows[1]['x_scale']:.1e} m, "
                       f"|F_loadcell| <= {rows[1]['F_scale']:.0f} N)", "", "", "", "", ""))
     load1 = os.getloadavg()
-    import platform
-    cpu = platform.processor() or platform.machine()
-    try:
-        with open("/proc/cpuinfo") as f:
-            cpu = next(line.split(":", 1)[1].strip() for line in f if "model name" in line)
-    except (OSError, StopIteration):
-        pass
-    print(f"real-time mode on {cpu}, {os.cpu_count()} cores, Python "
-          f"{platform.python_version()}; {args.span:g} s of profile at a {H * 1e3:g} ms "
+    from benchmarks import machine
+    print(f"real-time mode on {machine()}; "
+          f"{args.span:g} s of profile at a {H * 1e3:g} ms "
           f"communication step, {args.reps} repetitions; load average {load0[0]:.1f} at the "
           f"start, {load1[0]:.1f} at the end; {time.time() - t_start:.0f} s in all\n")
     width = [max(len(str(r[i])) for r in lines + [head]) for i in range(len(head))]

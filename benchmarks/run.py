@@ -365,15 +365,9 @@ def main(argv=None):
             f"{r['rss']:.0f} MB / {cc}")
 
     load1 = os.getloadavg()
-    import platform
-    cpu = platform.processor() or platform.machine()
-    try:
-        with open("/proc/cpuinfo") as f:
-            cpu = next(line.split(":", 1)[1].strip() for line in f if "model name" in line)
-    except (OSError, StopIteration):
-        pass
-    print(f"hydromech benchmarks on {cpu}, {os.cpu_count()} cores, Python "
-          f"{platform.python_version()}; load average {load0[0]:.1f} at the start, "
+    from benchmarks import machine
+    print(f"hydromech benchmarks on {machine()}; "
+          f"load average {load0[0]:.1f} at the start, "
           f"{load1[0]:.1f} at the end; {time.time() - t_start:.0f} s in all; FMUs in {out}\n")
     head = ("item", "case", "measured", "target", "met")
     width = [max(len(str(r[i])) for r in rows + [head]) for i in range(5)]
