@@ -151,11 +151,13 @@ def test_candidate_models_with_recorded_tables_compile_in_the_workers(tmp_path):
     assert np.max(np.abs(y[0] - y[1])) <= 1e-12
 
 
-def _fake_fit(key, sse, value, at_bound=()):
+def _fake_fit(key, sse, value, at_bound=(), limit=(0.0, float("inf"))):
+    """A fit of one parameter in [0.1, 10] (widenable up to ``limit``; None: the range is
+    the physical limit)."""
     from hydromech.diagnose.candidates import Candidate, FitParam
     from hydromech.diagnose.fitting import FitResult
-    c = Candidate("parameter", key, key, [FitParam(f"{key}.a", 0.1, 10.0, 1.0)], None,
-                  lambda v: v)
+    c = Candidate("parameter", key, key, [FitParam(f"{key}.a", 0.1, 10.0, 1.0, limit=limit)],
+                  None, lambda v: v)
     return FitResult(c.key, {f"{key}.a": value}, sse, sse, {}, {f"{key}.a": 0.01},
                      at_bound=list(at_bound)), c
 
@@ -204,8 +206,9 @@ def test_a_fit_on_the_physical_limit_of_its_effect_is_no_finding():
     assert not at_physical_limit(level, 1.0, 1.0, 100.0)    # a log scale: /10 is always there
     fixed = FitParam("p.k", 0.5, 2.0, 1.0, log=False)        # no limit: the range is the limit
     assert at_physical_limit(fixed, 2.0, 0.5, 2.0)
-    mode, friction = _fake_fit("mode", 50.0, 2.0), _fake_fit("friction", 90.0, 3.0)
-    mode[0].at_bound, mode[0].at_limit = ["mode.a"], ["mode.a"]
+    # the mode's parameter on the top of a range that is its physical limit
+    mode = _fake_fit("mode", 50.0, 10.0, at_bound=["mode.a"], limit=None)
+    friction = _fake_fit("friction", 90.0, 3.0)
     log = []
     choice = engine._choose({r.key: r for r, _ in (mode, friction)},
                             [mode[1], friction[1]], 1000, 1.0, log)

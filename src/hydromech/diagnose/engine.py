@@ -649,10 +649,11 @@ def _choose(results, cands, n_valid, ratio, log) -> _Choice:
             log.append(f"  {c.key}: its two levels agree within their uncertainty: the "
                        "simpler effect")
             continue
-        if r.at_limit:
+        limited = fitting.at_limit(r, c)
+        if limited:
             # the data ask the effect for what its physics cannot be (a mode damped past
             # critical, a fraction of one): whatever it explains, it is not this effect
-            log.append(f"  {c.key}: {', '.join(r.at_limit)} ended on the physical limit of "
+            log.append(f"  {c.key}: {', '.join(limited)} ended on the physical limit of "
                        "the effect, no finding")
             continue
         ranked.append((r, c))
@@ -667,13 +668,15 @@ def _choose(results, cands, n_valid, ratio, log) -> _Choice:
 
     best = min(bic(rc) for rc in ranked)
     close = [rc for rc in ranked if bic(rc) <= best + AMBIGUITY]
-    eligible = [rc for rc in close if rc[1].params[0].name not in rc[0].at_bound]
+    def principal_free(rc):
+        return rc[1].params[0].name not in rc[0].at_bound
+
+    eligible = [rc for rc in close if principal_free(rc)]
     if not eligible:
         return _Choice(None, close, ranked, "the best fits end on a bound of their range "
                        f"({', '.join(c.key for _, c in close)})")
     winner = min(eligible, key=lambda rc: (_pinned(rc[0]), rc[1].complexity, bic(rc)))
-    rest = sorted((rc for rc in ranked if rc is not winner
-                   and rc[1].params[0].name not in rc[0].at_bound), key=bic)
+    rest = sorted((rc for rc in ranked if rc is not winner and principal_free(rc)), key=bic)
     return _Choice(winner, close, ranked, queue=[winner] + rest)
 
 

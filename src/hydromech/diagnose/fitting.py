@@ -71,9 +71,6 @@ class FitResult:
     ranges: dict = field(default_factory=dict)
     #: fitted parameters that sit on a bound of their final range
     at_bound: list = field(default_factory=list)
-    #: of those, the ones whose bound is their physical limit (the range cannot be widened
-    #: past it): the data ask for more than the effect's physics allows
-    at_limit: list = field(default_factory=list)
 
 
 class Runners:
@@ -478,9 +475,16 @@ def fit_within_limits(problem: Problem, cand, x0=None, max_nfev: int = 30) -> Fi
     if r.ok:
         r.at_bound = [p.name for p in cand.params
                       if on_bound(p, r.values[p.name], *r.ranges[p.name])]
-        r.at_limit = [p.name for p in cand.params if p.name in r.at_bound
-                      and at_physical_limit(p, r.values[p.name], *r.ranges[p.name])]
     return r
+
+
+def at_limit(r: FitResult, cand) -> list:
+    """The fitted parameters of ``r`` (a fit of ``cand``) that end on a bound of their final
+    range which is their physical limit: the data ask for more than the effect's physics
+    allows."""
+    return [p.name for p in cand.params
+            if p.name in r.values and at_physical_limit(p, r.values[p.name],
+                                                         *r.ranges.get(p.name, (p.lower, p.upper)))]
 
 
 def at_physical_limit(p, value, lower, upper) -> bool:
