@@ -142,7 +142,48 @@ class ReliefValve(TwoPort):
         return super().equations() + [law, Eq(self.q, self.G * self.y + self.G_leak * self.dp)]
 
 
-class CheckValve(TwoPort):
+class _AreaValve(TwoPort):
+    """A sharp-edged orifice whose opening area a pressure moves between the leakage area
+    A_leak and A_max: the common part of the check and pressure-reducing valves.
+
+        q = C_d A sqrt(2/rho) dp / (dp^2 + dp_lam^2)^(1/4)                        [m3/s]
+
+    with A [m2] from :meth:`opening_area` (each valve's own law).  Parameters: A_max [m2]
+    fully open area (> 0), A_leak [m2] leakage area of the closed valve (>= 0, < A_max), C_d
+    [-], rho [kg/m3], dp_lam [Pa] as in hydraulic.Orifice (option fluid: the default of rho).
+    Variables: q [m3/s], dp [Pa], A [m2] opening area."""
+    #: the valve's name in messages
+    valve_kind = "valve"
+    A_max = Param(2e-5, "m2", "fully open area", min=0.0, min_inclusive=False)
+    A_leak = Param(1e-12, "m2", "leakage area of the closed valve", min=0.0)
+    C_d = Param(0.7, "", "discharge coefficient", min=0.0, min_inclusive=False)
+    rho = Param(855.6, "kg/m3", "fluid density", min=0.0, min_inclusive=False)
+    dp_lam = Param(1e3, "Pa", "regularisation pressure of the square root", min=0.0,
+                   min_inclusive=False)
+    fluid = fluid_option()
+    fluid_fields = {"rho": "rho"}
+
+    def check_parameters(self):
+        A_leak, A_max = self.params["A_leak"].value, self.params["A_max"].value
+        if A_leak >= A_max:
+            raise ModelError(f"{self.valve_kind} '{self.name}': A_leak = {A_leak:g} m2 must be "
+                             f"below A_max = {A_max:g} m2")
+
+    def setup(self):
+        super().setup()
+        self.A = self.variable("A", "m2", "opening area", nominal=1e-5)
+
+    def opening_area(self):
+        """The opening area A [m2] as an expression (each valve's own law)."""
+        raise NotImplementedError
+
+    def equations(self):
+        return super().equations() + [
+            Eq(self.A, self.opening_area()),
+            Eq(self.q, turbulent_flow(self.C_d, self.A, self.rho, self.dp, self.dp_lam))]
+
+
+class CheckValve(_AreaValve):
     """Check (non-return) valve, free flow port_a -> port_b: a sharp-edged orifice whose area
     opens linearly with the pressure drop above the cracking pressure (Simscape's check valve):
 
@@ -162,33 +203,14 @@ class CheckValve(TwoPort):
     Variables: q [m3/s], dp [Pa], A [m2] opening area
     Ports: port_a (inlet), port_b (outlet)
     """
+    valve_kind = "check valve"
     p_crack = Param(0.5e5, "Pa", "cracking pressure", min=0.0)
     dp_open = Param(2e5, "Pa", "pressure rise above cracking to full opening", min=0.0,
                     min_inclusive=False)
-    A_max = Param(2e-5, "m2", "fully open area", min=0.0, min_inclusive=False)
-    A_leak = Param(1e-12, "m2", "leakage area of the closed valve", min=0.0)
-    C_d = Param(0.7, "", "discharge coefficient", min=0.0, min_inclusive=False)
-    rho = Param(855.6, "kg/m3", "fluid density", min=0.0, min_inclusive=False)
-    dp_lam = Param(1e3, "Pa", "regularisation pressure of the square root", min=0.0,
-                   min_inclusive=False)
-    fluid = fluid_option()
-    fluid_fields = {"rho": "rho"}
 
-    def check_parameters(self):
-        name = self.name
-        if self.params["A_leak"].value >= self.params["A_max"].value:
-            raise ModelError(f"check valve '{name}'': A_leak = {self.params['A_leak'].value:g} "
-                             f"m2 must be below A_max = {self.params['A_max'].value:g} m2")
-
-    def setup(self):
-        super().setup()
-        self.A = self.variable("A", "m2", "opening area", nominal=1e-5)
-
-    def equations(self):
+    def opening_area(self):
         opening = saturate((self.dp - self.p_crack) / self.dp_open, 0, 1)
-        return super().equations() + [
-            Eq(self.A, self.A_leak + (self.A_max - self.A_leak) * opening),
-            Eq(self.q, turbulent_flow(self.C_d, self.A, self.rho, self.dp, self.dp_lam))]
+        return self.A_leak + (self.A_max - self.A_leak) * opening
 
 
 class Accumulator(Component):

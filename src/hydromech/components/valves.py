@@ -14,7 +14,8 @@ from math import sqrt as _sqrt
 from sympy import Eq, Max
 
 from ..core import REQUIRED, Component, HydraulicPort, ModelError, Option, Param
-from .hydraulic import ServoValve4Way, TwoPort, fluid_option, four_land_flows, turbulent_flow
+from .hydraulic import ServoValve4Way, fluid_option, four_land_flows, turbulent_flow
+from .power_unit import _AreaValve
 from .signal import saturate
 
 
@@ -112,7 +113,7 @@ class DirectionalValve43(Component):
         return [spool, Eq(self.y.v, self.x)] + four_land_flows(self, A_plus, A_minus)
 
 
-class PressureReducingValve(TwoPort):
+class PressureReducingValve(_AreaValve):
     """Direct-acting pressure-reducing valve from port_a (supply) to port_b (the reduced
     outlet), normally open: the outlet pressure p_b = port_b.p (gauge) closes it once it
     exceeds the set pressure, fully over the regulation range dp_reg (Simscape's
@@ -137,35 +138,15 @@ class PressureReducingValve(TwoPort):
     Variables: q [m3/s] flow port_a -> port_b, dp [Pa], A [m2] opening area
     Ports: port_a (supply), port_b (reduced outlet)
     """
+    valve_kind = "pressure-reducing valve"
     p_set = Param(50e5, "Pa", "set pressure (outlet pressure where the valve starts to close)",
                   min=0.0, fit=(0.8, 1.2))
     dp_reg = Param(5e5, "Pa", "regulation range (rise above p_set to full closure)", min=0.0,
                    min_inclusive=False, fit=(0.3, 3.0))
-    A_max = Param(2e-5, "m2", "open area", min=0.0, min_inclusive=False)
-    A_leak = Param(1e-12, "m2", "leakage area of the closed valve", min=0.0)
-    C_d = Param(0.7, "", "discharge coefficient", min=0.0, min_inclusive=False)
-    rho = Param(855.6, "kg/m3", "fluid density", min=0.0, min_inclusive=False)
-    dp_lam = Param(1e3, "Pa", "regularisation pressure of the square root", min=0.0,
-                   min_inclusive=False)
-    fluid = fluid_option()
-    fluid_fields = {"rho": "rho"}
 
-    def check_parameters(self):
-        name = self.name
-        if self.params["A_leak"].value >= self.params["A_max"].value:
-            raise ModelError(f"pressure-reducing valve '{name}': A_leak = "
-                             f"{self.params['A_leak'].value:g} m2 must be below A_max = "
-                             f"{self.params['A_max'].value:g} m2")
-
-    def setup(self):
-        super().setup()
-        self.A = self.variable("A", "m2", "opening area", nominal=1e-5)
-
-    def equations(self):
+    def opening_area(self):
         closing = saturate((self.port_b.p - self.p_set) / self.dp_reg, 0, 1)
-        return super().equations() + [
-            Eq(self.A, self.A_max - (self.A_max - self.A_leak) * closing),
-            Eq(self.q, turbulent_flow(self.C_d, self.A, self.rho, self.dp, self.dp_lam))]
+        return self.A_max - (self.A_max - self.A_leak) * closing
 
 
 def land_area(Q_N, dp_N, C_d=0.611, rho=855.6, dp_lam=1e3):
