@@ -464,6 +464,17 @@ static int fail_at(hm_instance *inst, double t, const char *why)
     return HM_FAIL;
 }
 
+/* The modes switched at t_switch (the event counted); a failure gives up at t_fail, the last
+ * accepted point. */
+static int switch_modes(hm_instance *inst, double t_switch, double t_fail)
+{
+    int changed = 0;
+
+    if (update_modes(inst, t_switch, &changed) != HM_OK) return fail_at(inst, t_fail, inst->err);
+    if (changed) inst->stats.events++;
+    return HM_OK;
+}
+
 /* End of a successful integration at t (t_end within round-off): r[] evaluated exactly at
  * t_end and fully checked, the instance's time t_end. */
 static int land(hm_instance *inst, double t, double t_end)
@@ -495,7 +506,7 @@ static void restart_at(hm_instance *inst, double t)
 static int fixed_integrate(hm_instance *inst, double t_end, double hf, double rtol)
 {
     hm_solver *s = &inst->sol;
-    int nz = hm_n_events, changed, need_jac = 0, worst = 0;
+    int nz = hm_n_events, need_jac = 0, worst = 0;
     double t0 = inst->time, t = t0, err = 0.0, *swap;
     double span = t_end - t0, hs;
     long n = (long)ceil(span / hf - 1e-9), k;
@@ -517,11 +528,7 @@ static int fixed_integrate(hm_instance *inst, double t_end, double hf, double rt
                     /* a time event within round-off of t: switch the modes, state unchanged */
                     t = t_te;
                     put_state(inst, t, s->y0);
-                    if (update_modes(inst, t, &changed) != HM_OK) {
-                        snprintf(tmp, sizeof tmp, "%s", inst->err);
-                        return fail_at(inst, t, tmp);
-                    }
-                    if (changed) inst->stats.events++;
+                    if (switch_modes(inst, t, t) != HM_OK) return HM_FAIL;
                     restart_at(inst, t);
                     need_jac = 1;
                     splits++;
@@ -560,11 +567,7 @@ static int fixed_integrate(hm_instance *inst, double t_end, double hf, double rt
             if (at_time_event) {
                 /* landed on the time event: the modes switch here, exactly */
                 splits++;
-                if (update_modes(inst, target, &changed) != HM_OK) {
-                    snprintf(tmp, sizeof tmp, "%s", inst->err);
-                    return fail_at(inst, t, tmp);
-                }
-                if (changed) inst->stats.events++;
+                if (switch_modes(inst, target, t) != HM_OK) return HM_FAIL;
                 hm_log(inst, fmi2OK, HM_LOG_EVENTS, "time event at t = %.17g s", target);
                 t = target;
                 restart_at(inst, t);
@@ -578,11 +581,7 @@ static int fixed_integrate(hm_instance *inst, double t_end, double hf, double rt
                     return fail_at(inst, t, inst->err);
                 interpolate(s, hm_n_states, t, target - t, t_event, s->ytmp);
                 put_state(inst, t_event, s->ytmp);
-                if (update_modes(inst, t_event, &changed) != HM_OK) {
-                    snprintf(tmp, sizeof tmp, "%s", inst->err);
-                    return fail_at(inst, t, tmp);
-                }
-                if (changed) inst->stats.events++;
+                if (switch_modes(inst, t_event, t) != HM_OK) return HM_FAIL;
                 hm_log(inst, fmi2OK, HM_LOG_EVENTS, "state event at t = %.17g s", t_event);
                 t = t_event;
                 restart_at(inst, t);
@@ -594,11 +593,7 @@ static int fixed_integrate(hm_instance *inst, double t_end, double hf, double rt
             if (nz > 0 && changed_any(inst, s->zhi)) {
                 /* more events in this fixed step than FIXED_MAX_EVENTS: switched late, at its
                  * end (r[] is evaluated at (t, y0) by rhs above) */
-                if (update_modes(inst, t, &changed) != HM_OK) {
-                    snprintf(tmp, sizeof tmp, "%s", inst->err);
-                    return fail_at(inst, t, tmp);
-                }
-                if (changed) inst->stats.events++;
+                if (switch_modes(inst, t, t) != HM_OK) return HM_FAIL;
                 hm_log(inst, fmi2OK, HM_LOG_EVENTS, "event switched at the end of the fixed "
                        "step, t = %.17g s (more than %d in it)", t, FIXED_MAX_EVENTS);
                 restart_at(inst, t);
@@ -671,11 +666,7 @@ int hm_solver_integrate(hm_instance *inst, double t_end)
              * modes at it, the state unchanged */
             t = t_time_event;
             put_state(inst, t, s->y0);
-            if (update_modes(inst, t, &changed) != HM_OK) {
-                snprintf(tmp, sizeof tmp, "%s", inst->err);
-                return fail_at(inst, t, tmp);
-            }
-            if (changed) inst->stats.events++;
+            if (switch_modes(inst, t, t) != HM_OK) return HM_FAIL;
             for (i = 0; i < nx; i++) s->f0[i] = inst->r[hm_ders[i]];
             if (nz > 0) hm_event_indicators(&inst->ctx, t, inst->r, inst->modes, s->zlo);
             need_jac = 1;
@@ -732,11 +723,7 @@ int hm_solver_integrate(hm_instance *inst, double t_end)
                                  "%.17g s (Zeno behaviour?)", MAX_EVENTS, t_start, t_end);
                         return fail_at(inst, t, tmp);
                     }
-                    if (update_modes(inst, t1, &changed) != HM_OK) {
-                        snprintf(tmp, sizeof tmp, "%s", inst->err);
-                        return fail_at(inst, t, tmp);
-                    }
-                    if (changed) inst->stats.events++;
+                    if (switch_modes(inst, t1, t) != HM_OK) return HM_FAIL;
                     hm_log(inst, fmi2OK, HM_LOG_EVENTS, "time event at t = %.17g s", t1);
                     t = t1;
                     for (i = 0; i < nx; i++) {
@@ -760,11 +747,7 @@ int hm_solver_integrate(hm_instance *inst, double t_end)
                         return fail_at(inst, t, inst->err);
                     interpolate(s, nx, t, h, t_event, s->ytmp);
                     put_state(inst, t_event, s->ytmp);
-                    if (update_modes(inst, t_event, &changed) != HM_OK) {
-                        snprintf(tmp, sizeof tmp, "%s", inst->err);
-                        return fail_at(inst, t, tmp);
-                    }
-                    if (changed) inst->stats.events++;
+                    if (switch_modes(inst, t_event, t) != HM_OK) return HM_FAIL;
                     hm_log(inst, fmi2OK, HM_LOG_EVENTS, "state event at t = %.17g s", t_event);
                     t = t_event;
                     for (i = 0; i < nx; i++) {
