@@ -241,6 +241,24 @@ def add_unit_definitions(root, units: dict) -> None:
             ET.SubElement(unit, "DisplayUnit", {"name": display, "factor": _fmt(factor)})
 
 
+def add_log_categories_and_experiment(root, info: ModelInfo) -> None:
+    """Append <LogCategories> and <DefaultExperiment> to ``root``; FMI 2.0 and 3.0 spell both
+    alike.  The experiment's tolerance defaults to the embedded solver's relative tolerance
+    parameter, so that importers integrating themselves (Model Exchange) use the accuracy the
+    Co-Simulation solver uses instead of their own default."""
+    cats = ET.SubElement(root, "LogCategories")
+    for name, text in LOG_CATEGORIES:
+        ET.SubElement(cats, "Category", {"name": name, "description": text})
+    experiment = dict(info.default_experiment)
+    rtol = next((v for v in info.variables if v.name == RTOL_NAME and v.causality == "parameter"),
+                None)
+    if "tolerance" not in experiment and rtol is not None:
+        experiment["tolerance"] = rtol.start
+    if experiment:
+        ET.SubElement(root, "DefaultExperiment",
+                      {k: _fmt(experiment[k]) for k in _EXPERIMENT_KEYS if k in experiment})
+
+
 def model_description_xml(info: ModelInfo, *, source_files: Sequence[str] = ()) -> str:
     """modelDescription.xml for the FMU of ``info``, as a string.
 
@@ -291,20 +309,7 @@ def model_description_xml(info: ModelInfo, *, source_files: Sequence[str] = ()) 
     if units:
         add_unit_definitions(root, units)
 
-    cats = ET.SubElement(root, "LogCategories")
-    for name, text in LOG_CATEGORIES:
-        ET.SubElement(cats, "Category", {"name": name, "description": text})
-
-    experiment = dict(info.default_experiment)
-    rtol = next((v for v in info.variables if v.name == RTOL_NAME and v.causality == "parameter"),
-                None)
-    if "tolerance" not in experiment and rtol is not None:
-        # Importers that integrate themselves (Model Exchange) then use the accuracy the
-        # embedded solver uses in Co-Simulation, instead of their own default.
-        experiment["tolerance"] = rtol.start
-    if experiment:
-        ET.SubElement(root, "DefaultExperiment",
-                      {k: _fmt(experiment[k]) for k in _EXPERIMENT_KEYS if k in experiment})
+    add_log_categories_and_experiment(root, info)
 
     variables = ET.SubElement(root, "ModelVariables")
     for v in ordered:

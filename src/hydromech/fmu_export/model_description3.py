@@ -15,9 +15,9 @@ from __future__ import annotations
 import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 
-from .model_description import (_EXPERIMENT_KEYS, _INITIAL, LOG_CATEGORIES, RTOL_NAME, _check,
-                                add_unit_definitions, collect_units, real_attributes,
-                                _fmt, effective_initial, model_identifier)
+from .model_description import (_INITIAL, _check, add_log_categories_and_experiment,
+                                add_unit_definitions, collect_units, effective_initial,
+                                model_identifier, real_attributes)
 from .model_info import ModelInfo
 from .units import display_units, is_dimensionless_spelling, parse_unit
 
@@ -86,18 +86,7 @@ def model_description3_xml(info: ModelInfo) -> str:
             attrs["displayUnit"] = shown[0][0]
         ET.SubElement(types, "Float64Type", attrs)
 
-    cats = ET.SubElement(root, "LogCategories")
-    for name, text in LOG_CATEGORIES:
-        ET.SubElement(cats, "Category", {"name": name, "description": text})
-
-    experiment = dict(info.default_experiment)
-    rtol = next((v for v in info.variables if v.name == RTOL_NAME and v.causality == "parameter"),
-                None)
-    if "tolerance" not in experiment and rtol is not None:
-        experiment["tolerance"] = rtol.start   # as in FMI 2: ME importers use the CS accuracy
-    if experiment:
-        ET.SubElement(root, "DefaultExperiment",
-                      {k: _fmt(experiment[k]) for k in _EXPERIMENT_KEYS if k in experiment})
+    add_log_categories_and_experiment(root, info)
 
     variables = ET.SubElement(root, "ModelVariables")
     ET.SubElement(variables, "Float64", {
