@@ -788,24 +788,26 @@ fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance instance, fmi3Float64 
     return to3(fmi2GetNominalsOfContinuousStates(instance, nominals, nContinuousStates));
 }
 
-fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance, size_t *nEventIndicators)
+/* The two counts of FMI 3.0's Model Exchange interface: checked like every getter. */
+static fmi3Status get_count(fmi3Instance instance, const char *fname, const char *arg,
+                            size_t *out, int n)
 {
     hm_instance *inst = live(instance);
-    if (!inst || null_arg(inst, "fmi3GetNumberOfEventIndicators", "nEventIndicators",
-                          nEventIndicators))
-        return fmi3Error;
-    *nEventIndicators = (size_t)hm_n_events;
+    if (!inst || null_arg(inst, fname, arg, out)) return fmi3Error;
+    *out = (size_t)n;
     return fmi3OK;
+}
+
+fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance, size_t *nEventIndicators)
+{
+    return get_count(instance, "fmi3GetNumberOfEventIndicators", "nEventIndicators",
+                     nEventIndicators, hm_n_events);
 }
 
 fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance instance, size_t *nContinuousStates)
 {
-    hm_instance *inst = live(instance);
-    if (!inst || null_arg(inst, "fmi3GetNumberOfContinuousStates", "nContinuousStates",
-                          nContinuousStates))
-        return fmi3Error;
-    *nContinuousStates = (size_t)hm_n_states;
-    return fmi3OK;
+    return get_count(instance, "fmi3GetNumberOfContinuousStates", "nContinuousStates",
+                     nContinuousStates, hm_n_states);
 }
 
 /* ------------------------------------------------------------------------------------------ */
