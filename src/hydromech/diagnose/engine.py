@@ -510,32 +510,33 @@ class _Session:
 
     def __init__(self, workdir, processes):
         self.dir = workdir
-        self.paths: dict = {}
-        #: the System each key was compiled from: a key names one model, never two
-        self.systems: dict = {}
+        #: {key: (FMU path, the System it is compiled from)}: a key names one model, never two
+        self.compiled: dict[str, tuple[str, System]] = {}
+        self._numbered = 0                  # FMU files are numbered in the order asked for
         self.pool = fitting.pool(processes)
 
     def _claim(self, key, system) -> bool:
         """Whether ``key`` is compiled already (from this very System); a key asked for with
         another System is a defect (it would hand out the other model's FMU)."""
-        if key not in self.paths:
+        if key not in self.compiled:
             return False
-        if self.systems.get(key) is not system:
+        if self.compiled[key][1] is not system:
             raise RuntimeError(f"diagnosis session: the FMU key {key!r} was asked for with a "
                                "second model; each model needs its own key")
         return True
 
     def _path(self, key) -> str:
         safe = "".join(ch if ch.isalnum() else "_" for ch in key)[:80] or "base"
-        return os.path.join(self.dir, f"{len(self.paths):02d}_{safe}.fmu")
+        self._numbered += 1
+        return os.path.join(self.dir, f"{self._numbered - 1:02d}_{safe}.fmu")
 
     def fmu(self, key, system: System) -> str:
         """The FMU of ``system`` under ``key`` (compiled on first use)."""
         if not self._claim(key, system):
             path = self._path(key)
             system.export_fmu(path, overwrite=True)
-            self.paths[key], self.systems[key] = path, system
-        return self.paths[key]
+            self.compiled[key] = (path, system)
+        return self.compiled[key][0]
 
     def fmus(self, items) -> dict:
         """{key: FMU path or the error that stopped its build} of every (key, System) in
@@ -544,11 +545,10 @@ class _Session:
         jobs, out = [], {}
         for key, system in items:
             if self._claim(key, system):
-                out[key] = self.paths[key]
+                out[key] = self.compiled[key][0]
                 continue
             path = self._path(key)
-            self.paths[key] = path              # reserves the numbered name
-            self.systems[key] = system
+            self.compiled[key] = (path, system)     # claims the key while it compiles
             jobs.append((key, system, path))
         tables = tables_snapshot() if jobs else {}      # a pickled Table carries its id only
         for (key, _, path), (ok, why) in zip(jobs, self.pool.map(
@@ -557,7 +557,7 @@ class _Session:
             if ok:
                 out[key] = path
             else:
-                del self.paths[key], self.systems[key]
+                del self.compiled[key]
                 out[key] = ModelError(why)
         return out
 
