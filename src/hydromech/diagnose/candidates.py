@@ -856,9 +856,9 @@ def friction(system: System, ctx: Context) -> list[Candidate]:
     1e-4 F .. 10 F from 0.1 F), viscous coefficient on F over the typical (angular) speed;
     an existing Stribeck-type friction there is refitted (complexity 0) and a symmetric one
     offered as asymmetric, and friction in parallel with it is offered as well (another seal:
-    the model's friction may be right and incomplete).  Added friction is the domain's CoulombFriction (tr: F_c_pos,
-    F_c_neg [N], F_v [N s/m]; ro: tau_c_pos, tau_c_neg [N m], d_v [N m s/rad]) between a new
-    Fixed of the domain (flange_a) and the place (flange_b).  The Coulomb level spans five
+    the model's friction may be right and incomplete).  Added friction is the domain's
+    CoulombFriction (tr: F_c_pos, F_c_neg [N], F_v [N s/m]; ro: tau_c_pos, tau_c_neg [N m],
+    d_v [N m s/rad]) between a new Fixed of the domain (flange_a) and the place (flange_b).  The Coulomb level spans five
     decades and trades off against the viscous term (stick-slip makes the residual rough):
     it is screened densely (``rough``)."""
     places = mechanical_places(system)

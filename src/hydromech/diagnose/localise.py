@@ -27,8 +27,9 @@ class Located:
     channel: str
     where: list[list[float]] = field(default_factory=list)    # time segments [[t0, t1], ...] s
     band: list[float] | None = None                            # [f0, f1] Hz
-    condition: str = ""                                        # e.g. "velocity reversal, 0-40 ms after each"
-    concentration: float = 1.0                                 # residual power ratio near the condition
+    #: where the residual concentrates, e.g. "velocity reversal, 0-40 ms after each"
+    condition: str = ""
+    concentration: float = 1.0          # residual power ratio near the condition
 
     def to_dict(self):
         return {"channel": self.channel, "where": self.where, "band": self.band,

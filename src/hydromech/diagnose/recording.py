@@ -6,9 +6,9 @@ readers (``pip install hydromech[daq]``) also NI TDMS (npTDMS) and ASAM MDF4 (as
 channels carry their units.  Channels are converted to SI with hydromech's one unit table
 (hydromech.fmu_export.units): units the file states, overridden by ``units=``; a channel whose
 unit measures another quantity than the model variable it is compared with is refused with
-both units named (``check_units``, or ``load_recording(..., model=...)``).  Everything that would make a comparison with a
-simulation silently wrong is an error naming the file and the channel: non-monotonic or
-duplicated time stamps, NaN or inf samples, too few samples, a gap in the time stamps, a field
+both units named (``check_units``, or ``load_recording(..., model=...)``).  Everything that
+would make a comparison with a simulation silently wrong is an error naming the file and the
+channel: non-monotonic or duplicated time stamps, NaN or inf samples, too few samples, a gap in the time stamps, a field
 that is not a number, a channel of another length (another sample rate) without its own time
 stamps, complex or matrix-shaped channels, unreadable files.
 
