@@ -51,6 +51,13 @@ def unknown_citations(named_docs):
             for key in cited(doc) if key not in REFERENCES]
 
 
+#: every module of hydromech but the registry itself (its docstring shows the style with
+#: placeholder keys) and the command-line entry point (importing it runs the CLI)
+ALL_MODULES = ["hydromech"] + sorted(
+    m.name for m in pkgutil.walk_packages(hydromech.__path__, "hydromech.")
+    if m.name not in ("hydromech.references", "hydromech.__main__"))
+
+
 def all_component_docstrings():
     out = []
     for name in MODULES:
@@ -159,6 +166,16 @@ def test_the_old_forms_are_recognised(old):
 def test_no_component_docstring_uses_an_old_free_prose_form():
     found = [f"{name}: {form!r}" for name, doc in all_component_docstrings()
              for form in old_forms(doc)]
+    assert found == []
+
+
+def test_every_docstring_of_hydromech_cites_in_the_one_style():
+    """Beyond the components too (the compiler, the studies, the diagnosis): registry keys
+    only, and none of the free-prose forms."""
+    named = [pair for name in ALL_MODULES for pair in docstrings(importlib.import_module(name))]
+    assert len(named) > 300            # the walk found the package, not one module
+    found = unknown_citations(named) + [f"{name}: {form!r}" for name, doc in named
+                                        for form in old_forms(doc)]
     assert found == []
 
 

@@ -25,8 +25,8 @@ Rules:
   has an undeclared value; its argument is checked inside.
 * **rad.**  rad stays a base unit of its own in the unit table (FMI 2.0's BaseUnit keeps
   rad/s apart from Hz, a recording in deg converts to rad), and the check carries its
-  exponent, so messages show rad/s where an angular speed is meant.  But, as in Modelica's
-  unit check and in SI itself (rad = m/m), rad has dimension 1 when two dimensions are
+  exponent, so messages show rad/s where an angular speed is meant.  But, as in the unit check
+  of Modelica [@MSL] and in SI itself (rad = m/m), rad has dimension 1 when two dimensions are
   compared: J [kg m2] a [rad/s2] = tau [N m], w [rad/s] = 2 pi f [Hz], phi [rad] = x / r and
   sin(phi [rad]) all pass, while phi [rad] = x [m] and sin(x [m]) fail.  The mistakes this
   lets through (a missing 2 pi between Hz and rad/s, a torque per radian taken as a torque)

@@ -1,4 +1,4 @@
-"""Component: the base of every model part (Modelica's partial models, MTK's components).
+"""Component: the base of every model part (the partial models of [@MSL], MTK's components).
 
 A component declares parameters as class attributes (:class:`Param`), build-time options
 beside them (:class:`Option`: start values, choices of equations, data), its connectors and

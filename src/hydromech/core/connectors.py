@@ -52,7 +52,7 @@ class Flange(Connector):
 
 class RotationalFlange(Connector):
     """Rotational flange: angle phi [rad] (across), torque tau [N m] into the component
-    (through), as in Modelica.Mechanics.Rotational."""
+    (through) [@MSL Modelica.Mechanics.Rotational]."""
     domain = "rotational"
     across = (("phi", "rad", "angle", 1.0),)
     through = (("tau", "N m", "torque into the component", 1.0),)

@@ -28,7 +28,7 @@ KINDS = ("linear", "cosine", "hold")
 def table(xs, ys, x, kind: str = "linear", name: str = "table") -> sp.Expr:
     """Interpolated value of the table (xs, ys) at ``x``.
 
-    kind: 'linear' (straight lines), 'cosine' (points joined by half cosines, thesis eq. 2.2:
+    kind: 'linear' (straight lines), 'cosine' (points joined by half cosines [@thesis eq. 2.2]:
     y = (y1 + y0)/2 - (y1 - y0)/2 cos(pi (x - x0)/(x1 - x0)), smooth at every point), or
     'hold' (zero-order hold, the value of the last point at or before x).
     ``xs`` must be strictly increasing and finite; ``name`` is used in error messages."""

@@ -1,7 +1,7 @@
 """Comparison in band powers, where the model is chaotic and a sample-by-sample comparison
 measures the phase of the chaos instead of the missing physics.
 
-Stick-slip chatter (the demonstration rig with its Stribeck friction, RIG_SPEC section 3)
+Stick-slip chatter (the demonstration rig with its Stribeck friction [@RIG_SPEC §3])
 makes the response above some frequency hypersensitive to the parameters and to the solver's
 tolerance: two runs whose tolerances differ tenfold lose their coherence there.  No parameter
 can make such a model follow the recording's waveform in that band, but its *statistics* are

@@ -1,6 +1,6 @@
 """Metrics of a fatigue-test run, as plain functions of sampled signals (numpy arrays on one
 time grid).  Errors are in % of the load amplitude, the way a fatigue rig's fail-safe judges
-them (thesis §2.2.1: 1 % or less on a condition, 3-5 % between conditions, shut-down above 5 %).
+them [@thesis §2.2.1]: 1 % or less on a condition, 3-5 % between conditions, shut-down above 5 %.
 
 Use them inside a study's metric functions:
 

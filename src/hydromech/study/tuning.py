@@ -1,4 +1,4 @@
-"""Virtual tuning of the thesis controller (§4.3.3, §5.4.3): the gains K_p, K_i, K_d that
+"""Virtual tuning of the thesis controller [@thesis §4.3.3, §5.4.3]: the gains K_p, K_i, K_d that
 minimise the load error on a fatigue profile, subject to gain and phase margins of the
 linearised loop.
 
@@ -36,12 +36,12 @@ from .table import StudyTable
 __all__ = ["thesis_controller", "loop_plant", "margin_grid", "LoopAssessment", "assess_loop",
            "LinearProfile", "Tuning", "tune_controller"]
 
-K_W, T_C = 293.0, 2.3       # the controller architecture's constants [1/s], [s] (§5.4.2)
+K_W, T_C = 293.0, 2.3       # the controller architecture's constants [1/s], [s] [@thesis §5.4.2]
 
 
 def thesis_controller(K_p: float, K_i: float, K_d: float, k_w: float = K_W,
                       T_c: float = T_C) -> tuple:
-    """H(s) of thesis §5.4.2 (RIG_SPEC §3) as (num, den), descending powers of s:
+    """H(s) of the thesis controller [@thesis §5.4.2; @RIG_SPEC §3] as (num, den), descending powers of s:
     (K_p s^2 + (k_w K_i + K_p/T_c) s + k_w K_i/T_c) / (s^2 + (k_w K_d + 1/T_c) s)."""
     return ([K_p, k_w * K_i + K_p / T_c, k_w * K_i / T_c], [1.0, k_w * K_d + 1.0 / T_c, 0.0])
 
@@ -58,7 +58,7 @@ def loop_plant(fmu, feedback: str, *, sensor_gain: float, controller: str = "ctr
     A_p = A + K_s B C / g, B_p = B / g, C_p = C / g, D_p = D / g with g = 1 - K_s D (the
     controller's two states drop out).  The command output checks that this is so.
     start_values: e.g. {"friction.F_s": 0, "friction.F_c": 0} to linearise friction to its
-    viscous part as the thesis does (§5.3).  Returns a LinearModel command -> feedback."""
+    viscous part as the thesis does [@thesis §5.3].  Returns a LinearModel command -> feedback."""
     sv = dict(start_values or {})
     sv.update({f"{controller}.K_p": 1.0, f"{controller}.K_i": 0.0, f"{controller}.K_d": 0.0})
     lin = linearise(fmu, inputs=[reference], outputs=[feedback, command], start_values=sv, t=t)
