@@ -319,13 +319,18 @@ def _esc(s):
     return s.replace("\\", "\\\\").replace('"', "'").replace("%", "%%")
 
 
-def generate(model: CompiledModel, jacobian: str = "auto") -> ModelInfo:
+def generate(model: CompiledModel, jacobian: str = "auto", sparse_lu="auto") -> ModelInfo:
     """Generate model.c and the FMU variable table for ``model``.
 
     jacobian: 'unrolled', 'vector' (sparse tangent vectors, for large models) or 'auto'
-    (vector when the unrolled form would exceed sparse_jacobian.UNROLLED_LIMIT products)."""
+    (vector when the unrolled form would exceed sparse_jacobian.UNROLLED_LIMIT products).
+    sparse_lu: the integrator's iteration matrix factored by a generated sparse LU
+    (codegen/sparse_lu.py): 'auto' (when sparse_lu.use_sparse finds it cheaper), True
+    (always, for a model with states) or False (never: the runtime's dense LU)."""
     if jacobian not in ("auto", "unrolled", "vector"):
         raise ValueError(f"jacobian must be 'auto', 'unrolled' or 'vector', not {jacobian!r}")
+    if sparse_lu not in ("auto", True, False):
+        raise ValueError(f"sparse_lu must be 'auto', True or False, not {sparse_lu!r}")
     lay = layout(model)
     names = {s: f"r[{lay.vr[s]}]" for s in (*lay.order, *lay.alias_of)}
     names[time] = "t"
@@ -395,11 +400,32 @@ def generate(model: CompiledModel, jacobian: str = "auto") -> ModelInfo:
         info.model_cflags = LARGE_MODEL_CFLAGS
     src = _render(model, lay, info, eval_body, em_z.lines, jac_body, max_work, table_nums, helpers,
                   te_body)
+    slu = _sparse_lu(model, info, sparse_lu)
+    if slu:
+        # appended, so that a model keeping the dense LU has exactly the model.c it had
+        src += "\n" + slu
+        info.sparse_lu = True
     info.model_c = src
     digest = hashlib.sha1(src.encode()).hexdigest()
     info.guid = "{" + str(uuid.UUID(digest[:32])) + "}"
     info.model_c = src.replace("@GUID@", info.guid)
     return info
+
+
+def _sparse_lu(model, info, mode) -> str:
+    """The C of the iteration matrix's sparse LU (codegen/sparse_lu.py), or "" for the
+    runtime's dense one: by sparse_lu.use_sparse when ``mode`` is 'auto'."""
+    from . import sparse_lu as slu
+    n = len(model.states)
+    if mode is False or n == 0:
+        return ""
+    plan = slu.plan(n, slu.state_pattern(info.states, info.derivatives, info.dependencies))
+    if mode == "auto":
+        saving = plan.dense_cost() - plan.sparse_cost()
+        if not slu.use_sparse(plan, slu.model_work(model, limit=saving)):
+            return ""
+    nominal = [model.var_info[x].nominal if x in model.var_info else 1.0 for x in model.states]
+    return slu.c_source(plan, n + len(model.inputs) + 1, nominal)
 
 
 def _time_events(model, em, tables) -> list[str]:

@@ -114,7 +114,10 @@ def variables_c(info: ModelInfo, fmi_version: int = 2) -> str:
             f"const double hm_bound_min[] = {{{lo}}};\n"
             f"const double hm_bound_max[] = {{{hi}}};\n"
             + (f"const unsigned int hm_fmi3_vr_time = {extra_vrs(info)[0]};\n"
-               if fmi_version == 3 else ""))
+               if fmi_version == 3 else "")
+            # no sparse LU in model.c: the integrator's dense one (hm_model.h)
+            + ("" if getattr(info, "sparse_lu", False)
+               else "const hm_sparse_lu *const hm_slu = 0;\n"))
 
 
 def _c_bound(x, sign: int) -> str:

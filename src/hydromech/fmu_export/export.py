@@ -7,7 +7,7 @@ from pathlib import Path
 
 
 def export_fmu(system, path=None, *, overwrite: bool = False, compiled=None, cflags=None,
-               progress=False, fmi_version: int = 2):
+               progress=False, fmi_version: int = 2, sparse_lu="auto"):
     """Compile ``system`` and write an FMU (Co-Simulation + Model Exchange in one file) at
     ``path`` [default ``<system name>.fmu``] and return its Path.  The seconds spent in each
     stage (symbolic, codegen, compile) are left in ``system.last_export_timings``.
@@ -16,9 +16,14 @@ def export_fmu(system, path=None, *, overwrite: bool = False, compiled=None, cfl
     before any work.
     progress: a progress bar over the stages (the compiler's passes, C code generation, the
     C compiler): True, False (default), or None (on a terminal or in a notebook); needs
-    tqdm, without it there is none."""
+    tqdm, without it there is none.
+    sparse_lu: how the embedded integrator factors its iteration matrix: 'auto' (default: a
+    generated sparse LU where codegen/sparse_lu.use_sparse finds it cheaper than the dense
+    one), True (always) or False (the dense LU with partial pivoting)."""
     from ..codegen.c_model import generate
     from ..compiler import PASSES
+    if sparse_lu not in ("auto", True, False):
+        raise ValueError(f"sparse_lu must be 'auto', True or False, not {sparse_lu!r}")
     from ..core.progress import Progress
     from .build import build_fmu, check_fmi_version
 
@@ -34,7 +39,7 @@ def export_fmu(system, path=None, *, overwrite: bool = False, compiled=None, cfl
         model = compiled if compiled is not None else system.compile(progress=bar)
         t1 = _time.perf_counter()
         bar.stage("C code generation")
-        info = generate(model)
+        info = generate(model, sparse_lu=sparse_lu)
         bar.update()
         t2 = _time.perf_counter()
         bar.stage("C compiler")

@@ -51,3 +51,6 @@ class ModelInfo:
     # extra C compiler flags for model.c alone (the code generator asks for -O1 on large
     # models, whose straight-line code -O2 optimises slowly for little gain)
     model_cflags: tuple[str, ...] = ()
+    # model.c defines hm_slu, a sparse LU of the iteration matrix (codegen/sparse_lu.py);
+    # otherwise hm_variables.c defines it NULL and the integrator factors densely
+    sparse_lu: bool = False

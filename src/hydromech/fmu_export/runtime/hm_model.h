@@ -89,6 +89,26 @@ double hm_next_time_event(const double *r, double t);
  * Rosenbrock methods lose their order with an approximate Jacobian. */
 int  hm_jacobian(hm_ctx *ctx, double t, const double *r, const int *modes, double *J);
 
+/* Optional: a sparse LU of the integrator's iteration matrix E = fac I - df/dx, generated
+ * with the model when its Jacobian's structure makes that cheaper than the runtime's dense LU
+ * (codegen/sparse_lu.py).  hm_slu is NULL when the model has none (the exporter then defines
+ * it so in hm_variables.c), and the integrator uses its dense LU.
+ *  - factor(J, fac, LU): J the dense Jacobian as hm_jacobian fills it; LU := the factors of
+ *    fac I - J (nnz doubles, reciprocal pivots on the diagonal), static diagonal pivots in an
+ *    order fixed at build time.  Returns 0, or 1 when a pivot fails its threshold test (zero,
+ *    non-finite, or too small for its row or column): the caller factors E densely instead.
+ *  - solve(LU, b): b := E^-1 b.
+ *  - jac_index[n_jac]: the entries of J (index i * (nx + nu + 1) + j) that can be nonzero in
+ *    the df/dx block; every other entry of that block is always zero. */
+typedef struct {
+    int nnz;
+    int n_jac;
+    const int *jac_index;
+    int  (*factor)(const double *J, double fac, double *LU);
+    void (*solve)(const double *LU, double *b);
+} hm_sparse_lu;
+extern const hm_sparse_lu *const hm_slu;
+
 /* Dense LU with partial pivoting, provided by the runtime (generated Newton loops call them).
  * A is n x n row-major, factored in place.  hm_lu_factor returns 0, or 1 if A is singular. */
 int  hm_lu_factor(int n, double *A, int *piv);

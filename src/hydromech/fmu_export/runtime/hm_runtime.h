@@ -73,6 +73,10 @@ typedef struct {
     double *ytmp, *ftmp, *ft, *sc;
     double *E;         /* iteration matrix I/(gamma h) - df/dx, nx*nx, LU-factored */
     int    *piv;
+    double *LU;        /* ... its sparse factors when the model has hm_slu (hm_slu->nnz) */
+    int     lu_sparse; /* the current step's factors are LU (1) or E and piv (0) */
+    long    n_lu_sparse, n_lu_fallback;  /* sparse factorisations, and those whose pivot
+                        * test failed and were redone densely (hm_get_lu_stats) */
     double *zlo, *zhi, *zmid;  /* event indicators at the ends and inside of a root bracket */
     long   *flips;     /* per indicator: mode changes at Co-Simulation events since
                         * instantiation (hm_get_event_counts) */
@@ -174,6 +178,7 @@ int  hm_solver_integrate(hm_instance *inst, double t_end);
 
 /* introspect.c: exports for Python (ctypes), outside the FMI API. */
 FMI2_Export fmi2Status hm_get_stats(fmi2Component c, long *steps, long *rejected, long *events);
+FMI2_Export fmi2Status hm_get_lu_stats(fmi2Component c, long *sparse, long *fallback);
 /* Mode changes per event indicator since instantiation, Co-Simulation (introspect.c): copies
  * min(n, number of indicators) counts and returns the number of indicators, or -1. */
 FMI2_Export int hm_get_event_counts(fmi2Component c, long *counts, int n);

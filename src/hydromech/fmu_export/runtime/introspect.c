@@ -19,6 +19,19 @@ FMI2_Export fmi2Status hm_get_stats(fmi2Component c, long *steps, long *rejected
 }
 
 
+/* The iteration matrix's sparse LU (hm_model.h, hm_slu) since instantiation: factorisations
+ * made sparse, and those that failed the pivot test and were redone by the dense LU; both 0
+ * for a model without one.  Any pointer may be NULL. */
+FMI2_Export fmi2Status hm_get_lu_stats(fmi2Component c, long *sparse, long *fallback)
+{
+    hm_instance *inst = (hm_instance *)c;
+    if (!hm_live_has(c, HM_LIVE_INSTANCE) || inst->magic != HM_MAGIC) return fmi2Error;
+    if (sparse) *sparse = inst->sol.n_lu_sparse;
+    if (fallback) *fallback = inst->sol.n_lu_fallback;
+    return fmi2OK;
+}
+
+
 FMI2_Export const hm_layout *hm_get_layout(void)
 {
     static hm_layout layout;

@@ -155,6 +155,7 @@ int hm_solver_alloc(hm_instance *inst)
     s->sc = (double *)calloc(nx, sizeof(double));
     s->E = (double *)calloc(nx * nx, sizeof(double));
     s->piv = (int *)calloc(nx, sizeof(int));
+    s->LU = (double *)calloc(hm_slu && hm_slu->nnz > 0 ? (size_t)hm_slu->nnz : 1, sizeof(double));
     s->zlo = (double *)calloc(nz, sizeof(double));
     s->zhi = (double *)calloc(nz, sizeof(double));
     s->zmid = (double *)calloc(nz, sizeof(double));
@@ -163,7 +164,7 @@ int hm_solver_alloc(hm_instance *inst)
     s->u0 = (double *)calloc(hm_n_inputs > 0 ? (size_t)hm_n_inputs : 1, sizeof(double));
     s->du = (double *)calloc(hm_n_inputs > 0 ? (size_t)hm_n_inputs : 1, sizeof(double));
     if (!s->u0 || !s->du || !s->y0 || !s->f0 || !s->y1 || !s->f1 || !s->k || !s->ytmp || !s->ftmp || !s->ft
-        || !s->sc || !s->E || !s->piv || !s->zlo || !s->zhi || !s->zmid || !s->flips
+        || !s->sc || !s->E || !s->piv || !s->LU || !s->zlo || !s->zhi || !s->zmid || !s->flips
         || !s->mode_before)
         return HM_FAIL;
     return HM_OK;
@@ -174,7 +175,7 @@ void hm_solver_free(hm_instance *inst)
     hm_solver *s = &inst->sol;
     free(s->u0); free(s->du);
     free(s->y0); free(s->f0); free(s->y1); free(s->f1); free(s->k);
-    free(s->ytmp); free(s->ftmp); free(s->ft); free(s->sc); free(s->E); free(s->piv);
+    free(s->ytmp); free(s->ftmp); free(s->ft); free(s->sc); free(s->E); free(s->piv); free(s->LU);
     free(s->zlo); free(s->zhi); free(s->zmid); free(s->flips); free(s->mode_before);
 }
 
@@ -234,8 +235,20 @@ static int jacobian(hm_instance *inst, double t)
                    inst->ctx.msg[0] ? inst->ctx.msg : "(no reason given)");
         return HM_FAIL;
     }
+    if (hm_slu) {
+        /* the model's sparse LU lists the entries of df/dx that can be nonzero (the rest are
+         * zeros hm_jacobian wrote): only those need checking */
+        for (j = 0; j < hm_slu->n_jac; j++) {
+            const int e = hm_slu->jac_index[j];
+            if (!isfinite(inst->jac[e])) {
+                hm_set_err(inst, "non-finite Jacobian entry d der(%s)/d %s = %g at t = %.17g s",
+                           state_name(e / ncol), state_name(e % ncol), inst->jac[e], t);
+                return HM_FAIL;
+            }
+        }
+    }
     for (i = 0; i < nx; i++) {
-        for (j = 0; j < nx; j++) {
+        for (j = 0; j < (hm_slu ? 0 : nx); j++) {
             if (!isfinite(inst->jac[i * ncol + j])) {
                 hm_set_err(inst, "non-finite Jacobian entry d der(%s)/d %s = %g at t = %.17g s",
                            state_name(i), state_name(j), inst->jac[i * ncol + j], t);
@@ -267,14 +280,23 @@ static int rodas_step(hm_instance *inst, double t, double h, double rtol, double
     double *k6 = s->k + 5 * nx;
     int i, j, m;
 
-    for (i = 0; i < nx; i++) {             /* E by columns (lu_factor_cols) */
-        for (j = 0; j < nx; j++) s->E[j * nx + i] = -inst->jac[i * ncol + j];
-        s->E[i * nx + i] += fac;
+    /* The model's sparse LU when it has one (static pivots, hm_model.h); when one of its
+     * pivots fails the threshold test, or without one, the dense LU with partial pivoting. */
+    s->lu_sparse = hm_slu && hm_slu->factor(inst->jac, fac, s->LU) == 0;
+    if (hm_slu) {
+        if (s->lu_sparse) s->n_lu_sparse++;
+        else s->n_lu_fallback++;
     }
-    if (lu_factor_cols(nx, s->E, s->piv) != 0) {
-        hm_set_err(inst, "the iteration matrix I/(gamma h) - df/dx is singular at t = %.17g s "
-                   "with h = %g s", t, h);
-        return HM_FAIL;
+    if (!s->lu_sparse) {
+        for (i = 0; i < nx; i++) {             /* E by columns (lu_factor_cols) */
+            for (j = 0; j < nx; j++) s->E[j * nx + i] = -inst->jac[i * ncol + j];
+            s->E[i * nx + i] += fac;
+        }
+        if (lu_factor_cols(nx, s->E, s->piv) != 0) {
+            hm_set_err(inst, "the iteration matrix I/(gamma h) - df/dx is singular at t = %.17g s "
+                       "with h = %g s", t, h);
+            return HM_FAIL;
+        }
     }
     for (i = 0; i < 6; i++) {
         double *ki = s->k + i * nx;
@@ -295,7 +317,8 @@ static int rodas_step(hm_instance *inst, double t, double h, double rtol, double
         }
         if (D[i] != 0.0)
             for (m = 0; m < nx; m++) ki[m] += h * D[i] * s->ft[m];
-        lu_solve_cols(nx, s->E, s->piv, ki);
+        if (s->lu_sparse) hm_slu->solve(s->LU, ki);
+        else lu_solve_cols(nx, s->E, s->piv, ki);
     }
     *worst = 0;
     for (m = 0; m < nx; m++) {
