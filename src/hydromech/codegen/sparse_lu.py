@@ -247,6 +247,10 @@ def fill_report(n: int, jac_entries) -> dict:
     return out
 
 
+def _c_double(x) -> str:
+    return repr(float(x))
+
+
 def _arr(ctype, name, vals, fmt=str):
     vals = [fmt(v) for v in vals] or ["0"]
     rows = [", ".join(vals[i:i + 16]) for i in range(0, len(vals), 16)]
@@ -286,9 +290,9 @@ def c_source(P: Plan, ncol: int, nominal) -> str:
          *_arr("int", "hm_slu_jsrc", jsrc), *_arr("int", "hm_slu_jdst", jdst),
          *_arr("int", "hm_slu_piv", P.order), *_arr("int", "hm_slu_diag", diag),
          *_arr("int", "hm_slu_lp", lp), *_arr("int", "hm_slu_li", li),
-         *_arr("int", "hm_slu_lv", lv), *_arr("double", "hm_slu_lw", lw, repr),
+         *_arr("int", "hm_slu_lv", lv), *_arr("double", "hm_slu_lw", lw, _c_double),
          *_arr("int", "hm_slu_up", up), *_arr("int", "hm_slu_uv", uv),
-         *_arr("double", "hm_slu_uw", uw, repr), *_arr("int", "hm_slu_dst", dst),
+         *_arr("double", "hm_slu_uw", uw, _c_double), *_arr("int", "hm_slu_dst", dst),
          *_arr("int", "hm_slu_cp", cp), *_arr("int", "hm_slu_ci", ci),
          *_arr("int", "hm_slu_cv", cv), "",
          "/* LU = the factors of fac I - J (J: the dense Jacobian, row stride as generated), the",
