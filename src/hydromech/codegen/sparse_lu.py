@@ -155,48 +155,79 @@ def plan(n: int, jac_entries, order: list[int] | None = None) -> Plan:
         rows[i].add(i)
         cols[i].add(i)
     P = Plan(n=n, order=list(order), jac_entries=jac_entries)
-    slot = P.pos
+    below_of, right_of = [], []
     for k, p in enumerate(order):
         below = sorted((i for i in cols[p] if rank[i] > k), key=rank.__getitem__)
         right = sorted((j for j in rows[p] if rank[j] > k), key=rank.__getitem__)
-        slot[(p, p)] = len(slot)
-        for i in below:
-            slot[(i, p)] = len(slot)
-        for j in right:
-            slot[(p, j)] = len(slot)
-        P.lcol.append([(i, slot[(i, p)]) for i in below])
-        P.urow.append([(j, slot[(p, j)]) for j in right])
+        below_of.append(below)
+        right_of.append(right)
         for i in below:                       # the fill of this pivot's rank-one update
             for j in right:
                 rows[i].add(j)
                 cols[j].add(i)
-        for i in below:
-            cols[p].discard(i)
-        for j in right:
-            rows[p].discard(j)
-    # U by columns, for the backward substitution: u_ij with rank i < rank j
-    ucol = [[] for _ in range(n)]
+    # slots by columns in pivot order, each column's rows in pivot order: the L part of a
+    # column (below its diagonal) and its U part (above) are contiguous, and so is, in the
+    # dense trailing part of a factorisation, the column an update writes (runs, c_source)
+    col_rows = [[] for _ in range(n)]
     for k, p in enumerate(order):
-        for j, s in P.urow[k]:
-            ucol[rank[j]].append((p, s))
-    P.ucol = ucol
+        col_rows[k].append(p)
+        for i in below_of[k]:
+            col_rows[k].append(i)
+        for j in right_of[k]:
+            col_rows[rank[j]].append(p)
+    slot = P.pos
+    for k in range(n):
+        for i in sorted(col_rows[k], key=rank.__getitem__):
+            slot[(i, order[k])] = len(slot)
+    P.lcol = [[(i, slot[(i, p)]) for i in below_of[k]] for k, p in enumerate(order)]
+    P.urow = [[(j, slot[(p, j)]) for j in right_of[k]] for k, p in enumerate(order)]
+    # U by columns, for the backward substitution: u_ij with rank i < rank j
+    P.ucol = [[(i, slot[(i, p)]) for i in sorted(col_rows[k], key=rank.__getitem__)
+               if rank[i] < k] for k, p in enumerate(order)]
     return P
 
 
-def model_work(model, limit: float = float("inf")) -> int:
-    """The model's own arithmetic in one Rodas4 step, in operations: six hm_eval (sympy's
-    count_ops of every block's equations, a Newton block counted once) and one hm_jacobian
-    (its chain-rule products, sparse_jacobian.unrolled_size).  The count stops once it
-    exceeds ``limit`` (all use_sparse needs to know)."""
-    import sympy as sp
+def update_runs(P: Plan, k: int, j: int) -> list[tuple[int, int, int]]:
+    """The rank-one update of column j by pivot k as runs (a, slot, length): for a' < length,
+    entry ``slot + a'`` -= L[k][a + a'] * u_kj, where L[k][a] is the a-th entry of lcol[k]
+    (contiguous slots).  One run where column j holds every row of lcol[k] with nothing
+    between them, as in a dense trailing block."""
+    runs = []
+    for a, (i, _) in enumerate(P.lcol[k]):
+        d = P.pos[(i, j)]
+        if runs and runs[-1][1] + runs[-1][2] == d:
+            runs[-1][2] += 1
+        else:
+            runs.append([a, d, 1])
+    return [tuple(r) for r in runs]
 
+
+def _ops(expr) -> int:
+    """Arithmetic operations of an expression tree, shared subtrees counted each time: a node
+    of k arguments is k - 1 operations (a sum, a product), a function of one is one.  Cheaper
+    than sympy's count_ops by far, and as good a measure for comparing with a matrix's
+    multiply-adds."""
+    n, stack = 0, [expr]
+    while stack:
+        a = stack.pop().args
+        if a:
+            n += max(1, len(a) - 1)
+            stack.extend(a)
+    return n
+
+
+def model_work(model, limit: float = float("inf")) -> int:
+    """The model's own arithmetic in one Rodas4 step, in operations: six hm_eval (the
+    operations of every block's equations, :func:`_ops`, a Newton block's counted once) and
+    one hm_jacobian (its chain-rule products, sparse_jacobian.unrolled_size).  The count stops
+    once it exceeds ``limit`` (all use_sparse needs to know)."""
     from .sparse_jacobian import unrolled_size
     work = unrolled_size(model)
     for b in model.blocks:
         if work > limit:
             break
         for r in ([b.solution] if b.explicit else b.residuals):
-            work += 6 * sp.count_ops(r)
+            work += 6 * _ops(r)
     return work
 
 
@@ -210,9 +241,9 @@ def use_sparse(P: Plan, work: int | None = None) -> bool:
       (:func:`model_work`; None: not tested).  Below that the linear algebra is not what a
       step costs, and the dense LU with partial pivoting, the reference path that needs no
       pivot test and no fallback, is kept: the demonstration rig (14 states: 798 against 2286
-      multiply-adds, a saving of 1488 against 2408 operations of its evaluations) stays
+      multiply-adds, a saving of 1488 against 2828 operations of its evaluations) stays
       dense and its results bit-identical to the dense runtime's, while the multi-actuator
-      rig is sparse from N = 2 (a saving of 4222 against 3258)."""
+      rig is sparse from N = 2 (a saving of 4222 against 3978)."""
     sparse, dense = P.sparse_cost(), P.dense_cost()
     if not sparse < SPARSE_FRACTION * dense:
         return False
@@ -262,64 +293,80 @@ def c_source(P: Plan, ncol: int, nominal) -> str:
     hm_sparse_lu descriptor ``hm_slu`` the runtime looks for (hm_model.h).
 
     ``ncol``: the row stride of the dense Jacobian hm_jacobian fills (states + inputs + 1);
-    ``nominal``: the states' nominal magnitudes w (the scaling of the pivot test, TAU)."""
+    ``nominal``: the states' nominal magnitudes w (the scaling of the pivot test, TAU).
+    Slots are by columns (plan): the L part of pivot k's column follows its diagonal, the U
+    part precedes it, so only rows, U rows and the updates' runs need tables."""
     n = P.n
     jsrc = [i * ncol + j for i, j in P.jac_entries]
     jdst = [P.pos[(i, j)] for i, j in P.jac_entries]
     diag = [P.pos[(p, p)] for p in P.order]
-    lp, li, lv, lw = [0], [], [], []
-    up, uv, uw = [0], [], []
-    cp, ci, cv = [0], [], []
-    dst = []
+    lp, li, lw = [0], [], []
+    up, uv, uw, rp = [0], [], [], [0]
+    ra, rd, rn = [], [], []
+    cp, ci = [0], []
     for k, p in enumerate(P.order):
-        for i, s in P.lcol[k]:
-            li.append(i), lv.append(s), lw.append(nominal[p] / nominal[i])
+        for a, (i, s) in enumerate(P.lcol[k]):
+            assert s == diag[k] + 1 + a
+            li.append(i), lw.append(nominal[p] / nominal[i])
         lp.append(len(li))
         for j, s in P.urow[k]:
             uv.append(s), uw.append(nominal[j] / nominal[p])
-            dst += [P.pos[(i, j)] for i, _ in P.lcol[k]]
+            for a, d, m in update_runs(P, k, j):
+                ra.append(a), rd.append(d), rn.append(m)
+            rp.append(len(ra))
         up.append(len(uv))
-        for i, s in P.ucol[k]:
-            ci.append(i), cv.append(s)
+        m = len(P.ucol[k])
+        for a, (i, s) in enumerate(P.ucol[k]):
+            assert s == diag[k] - m + a
+            ci.append(i)
         cp.append(len(ci))
     L = [f"/* Sparse LU of the iteration matrix E = fac I - df/dx (codegen/sparse_lu.py): "
          f"{n} states, {P.nnz} entries of L + U ({P.fill} fill), {P.factor_madds()} "
-         f"multiply-adds to factor, {P.solve_madds()} per solve; pivots on the diagonal in "
-         f"a minimum-degree order. */",
+         f"multiply-adds to factor in {len(ra)} runs, {P.solve_madds()} per solve; pivots on "
+         f"the diagonal in a minimum-degree order. */",
          f"#define HM_SLU_TAU {TAU!r}",
          *_arr("int", "hm_slu_jsrc", jsrc), *_arr("int", "hm_slu_jdst", jdst),
          *_arr("int", "hm_slu_piv", P.order), *_arr("int", "hm_slu_diag", diag),
          *_arr("int", "hm_slu_lp", lp), *_arr("int", "hm_slu_li", li),
-         *_arr("int", "hm_slu_lv", lv), *_arr("double", "hm_slu_lw", lw, _c_double),
+         *_arr("double", "hm_slu_lw", lw, _c_double),
          *_arr("int", "hm_slu_up", up), *_arr("int", "hm_slu_uv", uv),
-         *_arr("double", "hm_slu_uw", uw, _c_double), *_arr("int", "hm_slu_dst", dst),
-         *_arr("int", "hm_slu_cp", cp), *_arr("int", "hm_slu_ci", ci),
-         *_arr("int", "hm_slu_cv", cv), "",
+         *_arr("double", "hm_slu_uw", uw, _c_double), *_arr("int", "hm_slu_rp", rp),
+         *_arr("int", "hm_slu_ra", ra), *_arr("int", "hm_slu_rd", rd),
+         *_arr("int", "hm_slu_rn", rn),
+         *_arr("int", "hm_slu_cp", cp), *_arr("int", "hm_slu_ci", ci), "",
          "/* LU = the factors of fac I - J (J: the dense Jacobian, row stride as generated), the",
          " * reciprocal pivots on the diagonal.  Returns 0, or 1 when a pivot fails the threshold",
          " * test of sparse_lu.TAU (zero, non-finite, or small against its scaled active row or",
          " * column): the caller then factors E densely with pivoting. */",
          "static int hm_slu_factor(const double *J, double fac, double *LU)",
          "{",
-         "    int e, k, a, b, t = 0;",
+         "    int e, k, a, b, r, q;",
          f"    memset(LU, 0, sizeof(double) * {max(P.nnz, 1)});",
          f"    for (e = 0; e < {len(jsrc)}; ++e) LU[hm_slu_jdst[e]] = -J[hm_slu_jsrc[e]];",
          f"    for (k = 0; k < {n}; ++k) {{",
-         "        const int l0 = hm_slu_lp[k], l1 = hm_slu_lp[k + 1];",
-         "        const int u0 = hm_slu_up[k], u1 = hm_slu_up[k + 1];",
+         "        double *Lk = LU + hm_slu_diag[k] + 1;     /* column k below the pivot */",
+         "        const int nl = hm_slu_lp[k + 1] - hm_slu_lp[k];",
+         "        const double *lw = hm_slu_lw + hm_slu_lp[k];",
          "        double p = LU[hm_slu_diag[k]] + fac, amax = 0.0, d;",
-         "        for (a = l0; a < l1; ++a) { const double v = fabs(LU[hm_slu_lv[a]]) * hm_slu_lw[a];"
+         "        for (a = 0; a < nl; ++a) { const double v = fabs(Lk[a]) * lw[a];"
          " if (!(v <= amax)) amax = v; }",
-         "        for (b = u0; b < u1; ++b) { const double v = fabs(LU[hm_slu_uv[b]]) * hm_slu_uw[b];"
-         " if (!(v <= amax)) amax = v; }",
+         "        for (b = hm_slu_up[k]; b < hm_slu_up[k + 1]; ++b) {",
+         "            const double v = fabs(LU[hm_slu_uv[b]]) * hm_slu_uw[b];",
+         "            if (!(v <= amax)) amax = v;",
+         "        }",
          "        /* NaN in amax or p fails the comparison; p = 0 fails it too */",
          "        if (!(fabs(p) > HM_SLU_TAU * amax) || !isfinite(p)) return 1;",
          "        d = 1.0 / p;",
          "        LU[hm_slu_diag[k]] = d;",
-         "        for (a = l0; a < l1; ++a) LU[hm_slu_lv[a]] *= d;",
-         "        for (b = u0; b < u1; ++b) {",
+         "        for (a = 0; a < nl; ++a) Lk[a] *= d;",
+         "        for (b = hm_slu_up[k]; b < hm_slu_up[k + 1]; ++b) {",
          "            const double u = LU[hm_slu_uv[b]];",
-         "            for (a = l0; a < l1; ++a) LU[hm_slu_dst[t++]] -= LU[hm_slu_lv[a]] * u;",
+         "            if (u == 0.0) continue;",
+         "            for (r = hm_slu_rp[b]; r < hm_slu_rp[b + 1]; ++r) {",
+         "                double *dst = LU + hm_slu_rd[r];",
+         "                const double *src = Lk + hm_slu_ra[r];",
+         "                for (q = 0; q < hm_slu_rn[r]; ++q) dst[q] -= src[q] * u;",
+         "            }",
          "        }",
          "    }",
          "    return 0;",
@@ -330,14 +377,17 @@ def c_source(P: Plan, ncol: int, nominal) -> str:
          "{",
          "    int k, a;",
          f"    for (k = 0; k < {n}; ++k) {{          /* L y = b, L unit lower */",
-         "        const double x = b[hm_slu_piv[k]];",
+         "        const double x = b[hm_slu_piv[k]], *Lk = LU + hm_slu_diag[k] + 1;",
+         "        const int *li = hm_slu_li + hm_slu_lp[k], nl = hm_slu_lp[k + 1] - hm_slu_lp[k];",
          "        if (x != 0.0)",
-         "            for (a = hm_slu_lp[k]; a < hm_slu_lp[k + 1]; ++a) b[hm_slu_li[a]] -= LU[hm_slu_lv[a]] * x;",
+         "            for (a = 0; a < nl; ++a) b[li[a]] -= Lk[a] * x;",
          "    }",
          f"    for (k = {n - 1}; k >= 0; --k) {{     /* U x = y, 1/U_kk on the diagonal */",
          "        const double x = (b[hm_slu_piv[k]] *= LU[hm_slu_diag[k]]);",
+         "        const int nu = hm_slu_cp[k + 1] - hm_slu_cp[k], *ci = hm_slu_ci + hm_slu_cp[k];",
+         "        const double *Uk = LU + hm_slu_diag[k] - nu;   /* column k above the pivot */",
          "        if (x != 0.0)",
-         "            for (a = hm_slu_cp[k]; a < hm_slu_cp[k + 1]; ++a) b[hm_slu_ci[a]] -= LU[hm_slu_cv[a]] * x;",
+         "            for (a = 0; a < nu; ++a) b[ci[a]] -= Uk[a] * x;",
          "    }",
          "}",
          "",
