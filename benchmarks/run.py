@@ -17,7 +17,15 @@
 4. accuracy at the default tolerance against the FMU at rtol 1e-10 (max and RMS error of
    x_piston and F_loadcell), and the hand-written scipy model against the FMU;
 5. peak memory (maximum resident set) of every compile and simulation, each measured in a
-   subprocess of its own (the C compiler's separately).
+   subprocess of its own (the C compiler's separately);
+6. the iteration matrix's LU on the multi-actuator rig (codegen/sparse_lu.py): for each N the
+   FMU as exported (the generated sparse LU where sparse_lu.use_sparse chooses it) and the
+   same model forced dense (export_fmu(..., sparse_lu=False)), each on MULTI_SPAN s of the
+   fatigue profile on every actuator: per-step cost, steps per simulated second, wall time per
+   simulated second, and the growth exponents of the latter in N.  Both take the same steps
+   (the factors differ by round-off only), so the dense FMU runs a shorter span where it is
+   slow (MULTI_DENSE_SPAN) and its wall time per simulated second is its per-step cost times
+   the steps per simulated second of the full span.  ``--lu-only`` runs this part alone.
 
 Each measurement runs in a fresh Python subprocess (``--worker``), so timings and memory do not
 depend on what ran before.  Wall times are the minimum of a few repetitions where a run is
@@ -47,12 +55,18 @@ SPAN = 10.0                 # [s] of fatigue profile simulated
 PROFILE = dict(t_step=0.2, n=51)
 TIGHT = 1e-10               # relative tolerance of the accuracy reference
 MB = 1024.0                 # ru_maxrss is in kB on Linux
+MULTI_SPAN = 1.0            # [s] of the fatigue profile simulated by the multi rig (item 6)
+#: [s] simulated by the multi rig forced to the dense LU, by N (the dense LU at 640 states
+#: costs tens of ms per step): enough steps for a per-step cost
+MULTI_DENSE_SPAN = {16: 0.25, 32: 0.05, 64: 0.01}
+#: repetitions (the minimum is kept) of the multi rig's runs, by N: short runs vary most
+MULTI_REPS = {1: 5, 2: 5, 4: 5, 8: 3}
 
 
 # ---- the models ----------------------------------------------------------------------------
 def build(case: str):
     """System of a case: 'rigid', 'play', 'rigid_nofriction' (demo rig, updated parameters,
-    position control) or 'multi_<N>'."""
+    position control) or 'multi_<N>' (also 'multi_<N>_dense', the same system)."""
     if case.startswith("multi_"):
         from multi_actuator_rig import build_multi_rig
         return build_multi_rig(int(case.split("_")[1]))
@@ -112,7 +126,9 @@ def work_compile(case, out, reps=1):
         t_build = time.perf_counter() - t0
         rss_built = _rss()[0]
         path = os.path.join(out, f"{case}.fmu")
-        system.export_fmu(path, overwrite=True)
+        # 'multi_<N>_dense': the runtime's dense LU whatever sparse_lu.use_sparse says
+        system.export_fmu(path, overwrite=True,
+                          sparse_lu=False if case.endswith("_dense") else "auto")
         tim = system.last_export_timings
         if best is None or sum(tim.values()) < sum(best[1].values()):
             best = (t_build, dict(tim))
@@ -172,6 +188,42 @@ def work_simulate(case, fmu, kinds, reps=2):
     return out
 
 
+def work_multi(case, fmu, n, span, reps=1):
+    """The multi rig's FMU on ``span`` s of the fatigue profile, on every one of its ``n``
+    references (simulate(fast=True): the run in one call), output every 1 ms: wall time
+    (minimum of ``reps``), accepted and rejected steps, and the LU statistics
+    (hm_get_lu_stats: sparse factorisations, and those redone densely)."""
+    import ctypes
+
+    import numpy as np
+
+    import hydromech
+    from hydromech.host import FmuHost
+    base = reference_input(1e-3, span)
+    inp = np.zeros(base.size, dtype=[("time", float)]
+                   + [(f"reference_{k}", float) for k in range(1, n + 1)])
+    inp["time"] = base["time"]
+    for k in range(1, n + 1):
+        inp[f"reference_{k}"] = base["reference"]
+    best = math.inf
+    for _ in range(reps):
+        with FmuHost(fmu, "CoSimulation", name="benchmark") as host:
+            t0 = time.perf_counter()
+            hydromech.simulate(fmu, stop_time=span, input=inp, output_interval=1e-3,
+                               output=["x_piston_1"], host=host, fast=True)
+            wall = time.perf_counter() - t0
+            inst = host.fmu
+            st = [ctypes.c_long() for _ in range(5)]
+            inst.dll.hm_get_stats.argtypes = [ctypes.c_void_p] + [ctypes.POINTER(ctypes.c_long)] * 3
+            inst.dll.hm_get_stats(inst.component, *[ctypes.byref(x) for x in st[:3]])
+            inst.dll.hm_get_lu_stats.argtypes = [ctypes.c_void_p] + [ctypes.POINTER(ctypes.c_long)] * 2
+            inst.dll.hm_get_lu_stats(inst.component, *[ctypes.byref(x) for x in st[3:]])
+        best = min(best, wall)
+    steps, rejected, events, lu_sparse, lu_fallback = (x.value for x in st)
+    return dict(case=case, span=span, wall=best, steps=steps, rejected=rejected, events=events,
+                lu_sparse=lu_sparse, lu_fallback=lu_fallback)
+
+
 def work_scipy(case, span):
     """The hand-written model with solve_ivp (Radau, rtol 1e-6, atol 1e-6 x the FMU's state
     nominals, finite-difference Jacobian, continuous reference, no event handling)."""
@@ -229,7 +281,7 @@ def work_accuracy(case, fmu):
 
 
 WORKERS = {"compile": work_compile, "simulate": work_simulate, "scipy": work_scipy,
-           "accuracy": work_accuracy}
+           "accuracy": work_accuracy, "multi": work_multi}
 
 
 def run_worker(name, **kw):
@@ -258,6 +310,8 @@ def main(argv=None):
     ap.add_argument("--baseline-span", type=float, default=1.0,
                     help="seconds of profile the scipy baseline integrates (scaled to 10 s)")
     ap.add_argument("--out", default=None, help="directory for the FMUs (default: a temp dir)")
+    ap.add_argument("--lu-only", action="store_true",
+                    help="only item 6, the multi rig's sparse against dense LU")
     ap.add_argument("--worker", default=None, help=argparse.SUPPRESS)
     args, rest = ap.parse_known_args(argv)
     if args.worker:
@@ -272,6 +326,10 @@ def main(argv=None):
 
     def row(item, case, value, target="", met=None):
         rows.append((item, case, value, target, "" if met is None else ("yes" if met else "**no**")))
+
+    if args.lu_only:
+        sparse_lu_rows(sizes, out, row)
+        return print_table(rows, load0, t_start, out)
 
     # 1. compile
     comp = {c: run_worker("compile", case=c, out=out, reps=2)
@@ -364,6 +422,60 @@ def main(argv=None):
         row("5 peak memory: compile (max RSS: Python process / C compiler)", case,
             f"{r['rss']:.0f} MB / {cc}")
 
+    # 6. the multi rig's LU, sparse against dense
+    sparse_lu_rows(sizes, out, row, multi)
+    return print_table(rows, load0, t_start, out)
+
+
+def sparse_lu_rows(sizes, out, row, multi=None):
+    """Item 6 (module docstring): the rows of the multi rig's LU, as exported (sparse where
+    chosen) and forced dense.  ``multi``: the compile results of the exported FMUs, if any."""
+    res = {}
+    for n in sizes:
+        auto = (multi or {}).get(n) or run_worker("compile", case=f"multi_{n}", out=out)
+        dense = run_worker("compile", case=f"multi_{n}_dense", out=out)
+        a = run_worker("multi", case=f"multi_{n}", fmu=auto["fmu"], n=n, span=MULTI_SPAN,
+                       reps=MULTI_REPS.get(n, 1))
+        d_span = MULTI_DENSE_SPAN.get(n, MULTI_SPAN)
+        d = run_worker("multi", case=f"multi_{n}_dense", fmu=dense["fmu"], n=n, span=d_span,
+                       reps=MULTI_REPS.get(n, 1))
+        res[n] = (auto, a, d)
+        steps_per_s = a["steps"] / a["span"]
+        # per step: wall / (accepted + rejected), every one of which factors the matrix
+        cost_a = a["wall"] / max(a["steps"] + a["rejected"], 1)
+        cost_d = d["wall"] / max(d["steps"] + d["rejected"], 1)
+        wall_a = a["wall"] / a["span"]
+        wall_d = cost_d * (a["steps"] + a["rejected"]) / a["span"]
+        lu = ("sparse" if a["lu_sparse"] else "dense (by the rule)")
+        fb = (f", {a['lu_fallback']} of {a['lu_sparse'] + a['lu_fallback']} factorisations "
+              f"redone densely" if a["lu_sparse"] else "")
+        row("6 multi rig LU: per-step cost as exported / dense, steps per simulated second, "
+            "wall time per simulated second as exported / dense",
+            f"N = {n}: {auto['states']} states, exported {lu}{fb}",
+            f"{cost_a * 1e6:.0f} us / {cost_d * 1e6:.0f} us per step ({cost_d / cost_a:.1f}x); "
+            f"{steps_per_s:.0f} steps/s ({a['rejected']} rejected in {a['span']:g} s); "
+            f"{wall_a:.3g} s / {wall_d:.3g} s per simulated s ({realtime_word(wall_a)})",
+            ">= 1x real time" if n == 32 else "", wall_a <= 1.0 if n == 32 else None)
+    ns = sorted(res)
+    if len(ns) >= 2:
+        wa = [res[n][1]["wall"] / res[n][1]["span"] for n in ns]
+        wd = [res[n][2]["wall"] / max(res[n][2]["steps"] + res[n][2]["rejected"], 1)
+              * (res[n][1]["steps"] + res[n][1]["rejected"]) / res[n][1]["span"] for n in ns]
+        sps = [res[n][1]["steps"] / res[n][1]["span"] for n in ns]
+        k_a, k_d, k_s = (growth_exponent(ns, v) for v in (wa, wd, sps))
+        row("6 multi rig LU: growth exponent in N of the wall time per simulated second "
+            "(least squares, log-log)",
+            f"N = {ns[0]}..{ns[-1]}: as exported / dense (steps per simulated second alone)",
+            f"{k_a:.2f} / {k_d:.2f} ({k_s:.2f})", "<= 1.3", k_a <= 1.3)
+    return res
+
+
+def realtime_word(wall_per_s):
+    """'3.2x real time' or '0.4x real time' from the wall time per simulated second."""
+    return f"{1.0 / wall_per_s:.2g}x real time"
+
+
+def print_table(rows, load0, t_start, out):
     load1 = os.getloadavg()
     from benchmarks import machine
     print(f"hydromech benchmarks on {machine()}; "
