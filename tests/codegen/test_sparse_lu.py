@@ -214,9 +214,9 @@ def test_the_rig_with_the_sparse_lu_agrees_with_the_dense_one(tmp_path, rig4):
 
 def test_the_runtime_falls_back_to_the_dense_lu_when_a_pivot_fails(tmp_path):
     """A stiff spring (45 kHz) forced onto the sparse LU: the column of the position's pivot
-    holds c/m = 8e10 1/s^2 (scaled by the nominals), against 1/(gamma h) ~ 1e6 1/s on the
-    diagonal, so the pivot test fails and the step is factored densely; the result is the
-    dense FMU's."""
+    holds c/m = 8e10 1/s^2 (times w_s/w_v in the test's scaling) against 1/(gamma h) ~ 1e6 1/s
+    on the diagonal, so the pivot test fails and the step is factored densely; the result
+    agrees with the dense FMU's."""
     system = mass_spring_damper(m=1.0, c=8e10, d=4.0, x0=1e-3)
     model = system.compile()
     sparse = system.export_fmu(tmp_path / "sparse.fmu", compiled=model, sparse_lu=True)

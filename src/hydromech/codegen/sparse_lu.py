@@ -7,8 +7,9 @@ dwarfs everything else in the step.  The structure of df/dx is known when the C 
 (the Jacobian's dependencies), so the elimination can be planned once here:
 
 1. a fill-reducing symmetric ordering, minimum degree on the graph of A + A^T
-   (:func:`minimum_degree`; reverse Cuthill-McKee was measured on the multi-actuator rig and
-   gives several times the fill, see :func:`fill_report`);
+   (:func:`minimum_degree`; measured on the multi-actuator rig with :func:`fill_report`, at
+   N = 16 it leaves 32 fill entries where reverse Cuthill-McKee, a bandwidth-reducing order,
+   leaves 4768 and the natural order 4080);
 2. the symbolic LU without pivoting in that order (:func:`plan`): static diagonal pivots,
    since the diagonal of E is always present (I/(gamma h) is added to it);
 3. the multiply-add counts of the sparse and the dense factor + six solves, from which
@@ -26,13 +27,14 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 #: Threshold of the pivot test: the pivot u_kk is accepted when
-#:     |u_kk| > TAU * max( max_i>k |a_ik| w_i/w_k ,  max_j>k |a_kj| w_k/w_j )
+#:     |u_kk| > TAU * max( max_i>k |a_ik| w_k/w_i ,  max_j>k |a_kj| w_j/w_k )
 #: over the active (updated) column and row k, in the units of the states scaled by their
 #: nominals w (1/w_i E_ij w_j is the iteration matrix of the nondimensional states, a
 #: similarity transform that leaves the pivots unchanged and makes the entries of one row or
 #: column comparable: without it a pressure's row [Pa/s per m/s] dwarfs every velocity's).
 #: This is threshold partial pivoting (Duff, Erisman & Reid, Direct Methods for Sparse
-#: Matrices, section 7.8) applied to the static choice, with their recommended u = 0.1: every
+#: Matrices) applied to the static choice, with the usual threshold 0.1 (UMFPACK's default
+#: pivot tolerance): every
 #: scaled multiplier of L and every scaled ratio u_kj / u_kk of U is at most 1/TAU = 10 in
 #: magnitude, so an entry grows by at most a factor 1 + 1/TAU per elimination step it takes
 #: part in, against 2 for partial pivoting.  A zero, non-finite or rejected pivot fails the
@@ -336,8 +338,8 @@ def c_source(P: Plan, ncol: int, nominal) -> str:
          *_arr("int", "hm_slu_cp", cp), *_arr("int", "hm_slu_ci", ci), "",
          "/* LU = the factors of fac I - J (J: the dense Jacobian, row stride as generated), the",
          " * reciprocal pivots on the diagonal.  Returns 0, or 1 when a pivot fails the threshold",
-         " * test of sparse_lu.TAU: pivot k is accepted when |u_kk| > TAU max(|a_ik| w_i/w_k,",
-         " * |a_kj| w_k/w_j) over its active column and row (w: the states' nominals, so that the",
+         " * test of sparse_lu.TAU: pivot k is accepted when |u_kk| > TAU max(|a_ik| w_k/w_i,",
+         " * |a_kj| w_j/w_k) over its active column and row (w: the states' nominals, so that the",
          " * entries compared have one unit, 1/s), which bounds every scaled multiplier by 1/TAU",
          " * (threshold partial pivoting); a zero or non-finite pivot, or a NaN in its row or",
          " * column, fails too.  The caller then factors E densely with partial pivoting. */",
