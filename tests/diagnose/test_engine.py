@@ -233,3 +233,44 @@ def test_an_fmu_key_names_one_model_and_never_hands_out_another(tmp_path):
         assert session.fmu("accepted_1_other", second) != path
     finally:
         session.close()
+
+
+def test_the_chaos_range_is_where_the_judged_error_stays_within_the_chaos_bar(monkeypatch):
+    """On a chaotic model the principal parameter is reported with the range of values that
+    fit as well as the best one scanned: a judged error parabolic in ln(x), SSE = S0 +
+    A ln(x / x_best)^2, stays within the bar b = CHAOS_Z sqrt(2) jitter of the best scanned
+    value x_s for ln(x / x_best)^2 <= ln(x_s / x_best)^2 + b / A; a falling translation
+    swaps the sides; a model without chaos gets none."""
+    from types import SimpleNamespace
+    from hydromech.diagnose import engine, fitting
+    from hydromech.diagnose.candidates import Candidate, FitParam
+    from hydromech.diagnose.fitting import FitResult
+    x_best, S0, A, jitter = 2.0, 100.0, 400.0, 10.0
+    monkeypatch.setattr(engine, "_run_raw", lambda problem, values: values["p.a"])
+    monkeypatch.setattr(fitting, "sse", lambda p, x, mask: S0 + A * np.log(x / x_best) ** 2)
+    c = Candidate("parameter", "p", "p", [FitParam("p.a", 0.01, 100.0, 1.0, limit=(0.0, 1e3))],
+                  None, lambda v: {"a": v["p.a"], "inverse": 1.0 / v["p.a"], "fixed": 7.0})
+    r = FitResult(c.key, {"p.a": 2.2}, S0, S0, {}, {"p.a": 1e-4})
+    setup = SimpleNamespace(valid=None)
+    chaotic = SimpleNamespace(comp=SimpleNamespace(sse_jitter=jitter), problem=None)
+    out = engine._chaos_range(setup, chaotic, c, r, [])
+    grid = sorted([2.2] + [2.2 * f for f in engine.RANGE_FACTORS])
+    x_s = min(grid, key=lambda x: abs(np.log(x / x_best)))
+    half = np.sqrt(np.log(x_s / x_best) ** 2 + engine.CHAOS_Z * np.sqrt(2.0) * jitter / A)
+    inside = [x for x in grid if abs(np.log(x / x_best)) <= half]
+    assert 3 <= len(inside) < len(grid)        # the bar closes the range on both sides
+    assert out["a"]["low"] == pytest.approx(min(inside))
+    assert out["a"]["high"] == pytest.approx(max(inside))
+    assert out["a"]["best_scanned"] == pytest.approx(x_s)
+    assert not out["a"]["low_open"] and not out["a"]["high_open"]
+    assert out["inverse"]["low"] == pytest.approx(1 / max(inside))
+    assert out["inverse"]["high"] == pytest.approx(1 / min(inside))
+    assert "fixed" not in out                  # not moved by the principal parameter
+    # a flat judged error: every scanned value fits, both sides stay open
+    monkeypatch.setattr(fitting, "sse", lambda p, x, mask: S0)
+    flat = engine._chaos_range(setup, chaotic, c, r, [])["a"]
+    assert flat["low_open"] and flat["high_open"]
+    assert (flat["low"], flat["high"]) == pytest.approx((2.2 / 4, 2.2 * 4))
+    # without chaos the Gauss-Newton uncertainty is the answer
+    calm = SimpleNamespace(comp=SimpleNamespace(sse_jitter=0.0), problem=None)
+    assert engine._chaos_range(setup, calm, c, r, []) == {}

@@ -78,6 +78,11 @@ class Effect:
     #: whole-record NRMSE per channel before / after this effect, in the fit band
     whole_record: dict = field(default_factory=dict)
     added: str = ""                     # name of the component it added to the model
+    #: on a chaotic model: {parameter: {"low", "high", "low_open", "high_open",
+    #: "best_scanned"}}, the range of the principal parameter's values that fit the recording
+    #: as well as the best one scanned, within the judged error's spread over realisations of
+    #: the model's chaos (an open side: the scan's last value still fits); see _chaos_range
+    consistent_range: dict = field(default_factory=dict)
 
     def brief(self) -> dict:
         return {"effect": self.effect, "component": self.component,
@@ -91,7 +96,9 @@ class Effect:
                 "at_bound": list(self.at_bound), "round": self.round,
                 "reason": self.reason,
                 "whole_record": {c: [_num(a), _num(b)] for c, (a, b) in
-                                 self.whole_record.items()}}
+                                 self.whole_record.items()},
+                "consistent_range": {k: {n: _num(x) for n, x in r.items()}
+                                     for k, r in self.consistent_range.items()}}
 
 
 @dataclass
@@ -159,10 +166,16 @@ class Diagnosis:
                            f"remains (RMS over irreducible error: {worst}).",
         }[self.verdict]]
         for i, m in enumerate(self.missing, 1):
-            params = ", ".join(f"{k} = {_fmt(v)}" + (f" +- {_fmt(u)}" if (u := m.uncertainty.get(k)) else "")
-                               for k, v in m.parameters.items())
+            params = ", ".join(
+                f"{k} = {_fmt(v)}" + (f" +- {_fmt(u)}" if (u := m.uncertainty.get(k)) else "")
+                for k, v in m.parameters.items())
             lines.append(f"{i}. {m.effect}: {m.description} ({params})"
                          + (f" [at a bound: {', '.join(m.at_bound)}]" if m.at_bound else ""))
+            for k, r in m.consistent_range.items():
+                lines.append(
+                    f"   through the model's chaos the recording fits as well with {k} from "
+                    f"{_fmt(r['low'])}{' or less' if r['low_open'] else ''} to "
+                    f"{_fmt(r['high'])}{' or more' if r['high_open'] else ''}")
             if m.alternatives:
                 lines.append("   the data explain about as well: " + "; ".join(
                     f"{a['effect']} at {a['component']}" for a in m.alternatives))
@@ -853,7 +866,69 @@ def _try(session, setup, model: _Model, choice: _Choice, r, c: Candidate, sse_cu
                          "although better on the judged blocks")
         log.append(f"  {c.key}: {effect.reason}")
         return None, effect, "whole record"
+    effect.consistent_range = _chaos_range(setup, new, c, r, log)
     return new, effect, ""
+
+
+#: factors of the principal parameter's fitted value the chaos range is scanned at: a
+#: quarter to four times it, a third of an octave apart
+RANGE_FACTORS = tuple(2.0 ** (k / 3) for k in range(-6, 7) if k)
+
+
+def _chaos_range(setup: _Setup, new: _Model, c: Candidate, r: fitting.FitResult, log) -> dict:
+    """How far the principal parameter of an accepted effect is pinned down through the
+    model's chaos: the Gauss-Newton uncertainty is local (on a rough residual it measures the
+    roughness around the fit), while a chaotic model's judged error changes from one
+    realisation to the next by ``sse_jitter``.  The parameter is scanned over factors
+    1/4 .. 4 of its value (within its physical limit), the others held; the values whose
+    judged error lies within the acceptance bar (CHAOS_Z sqrt(2) sse_jitter) of the best one
+    fit as well.  {} on a model without chaos (there the uncertainty is the answer) or when
+    the fitted value is 0.  Reporting only: no decision reads it."""
+    jitter = new.comp.sse_jitter
+    p0 = c.params[0]
+    if p0.name not in r.values:
+        return {}
+    x0 = r.values.get(p0.name)
+    if not jitter > 0 or not x0:
+        return {}
+    lim = p0.limit or (p0.lower, p0.upper)
+    xs = [x0] + [x0 * f for f in RANGE_FACTORS if lim[0] <= x0 * f <= lim[1]]
+    t0 = _time.perf_counter()
+    sses = {}
+    for x in xs:
+        values = {p0.name: x, **{t: x for t, src in c.tie.items() if src == p0.name}}
+        sses[x] = fitting.sse(new.problem, _run_raw(new.problem, values), setup.valid)
+    grid = sorted(sses)
+    i = min(range(len(grid)), key=lambda j: sses[grid[j]])
+    bar = sses[grid[i]] + CHAOS_Z * np.sqrt(2.0) * jitter
+    # the contiguous run of values that fit, around the best one
+    lo = hi = i
+    while lo > 0 and sses[grid[lo - 1]] <= bar:
+        lo -= 1
+    while hi < len(grid) - 1 and sses[grid[hi + 1]] <= bar:
+        hi += 1
+
+    def translated(x):
+        return c.translate(dict(r.values, **{p0.name: x},
+                                **{t: x for t, src in c.tie.items() if src == p0.name}))
+    base, probe = c.translate(r.values), translated(2.0 * x0)
+    at_lo, at_hi, at_best = translated(grid[lo]), translated(grid[hi]), translated(grid[i])
+    ranges = {}
+    for key, v in base.items():
+        if not isinstance(v, (float, int, np.floating)) or probe.get(key) == v:
+            continue                # a parameter the principal one does not move
+        a, b = float(at_lo[key]), float(at_hi[key])
+        opens = (lo == 0, hi == len(grid) - 1)
+        if a > b:                   # a parameter falling with the principal one
+            a, b, opens = b, a, opens[::-1]
+        ranges[key] = {"low": a, "high": b, "low_open": opens[0], "high_open": opens[1],
+                       "best_scanned": float(at_best[key])}
+    log.append(f"  chaos range of {p0.name} (judged SSE within {bar - sses[grid[i]]:.4g} of the "
+               f"best, x {RANGE_FACTORS[0]:g} .. {RANGE_FACTORS[-1]:g} of the fit): "
+               f"{grid[lo]:.4g} .. {grid[hi]:.4g}, best {grid[i]:.4g}, fit {x0:.4g}; "
+               f"{_time.perf_counter() - t0:.0f} s; judged SSE "
+               + ", ".join(f"{x:.3g}: {sses[x]:.4g}" for x in grid))
+    return ranges
 
 
 # ---- the driver -------------------------------------------------------------------------------
@@ -928,6 +1003,7 @@ def diagnose(system: System, recording, inputs=(), outputs=(), candidates=None, 
             if same:
                 same[0].at_bound = effect.at_bound
                 same[0].parameters, same[0].uncertainty = effect.parameters, effect.uncertainty
+                same[0].consistent_range = effect.consistent_range
                 same[0].fmu_parameters = {**same[0].fmu_parameters, **effect.fmu_parameters}
                 same[0].whole_record = effect.whole_record
             else:
