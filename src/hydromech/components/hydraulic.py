@@ -213,6 +213,48 @@ class Piston(Component):
                 Eq(self.flange.f, -(self.port_A.p - self.port_B.p) * self.A)]
 
 
+class SingleActingCylinder(Component):
+    """Single-acting cylinder as a composite of library parts: a compressible chamber
+    (Volume ``chamber``), a Piston ``piston`` whose port_A side is that chamber, and the
+    other side vented to a Tank ``vent`` (p = 0 gauge).  The chamber's volume is constant
+    (V, the linearisation about a position: the piston moves little against the oil column),
+    so with Q the flow into ``port`` and x = flange.s (positive out of the chamber):
+
+        p' = E / V (Q - A x'),    the rod pushed with p A [N]
+
+    and a mass m on the rod oscillates on the oil column at omega = sqrt(A^2 E / (V m)) (the
+    hydraulic spring stiffness A^2 E / V [N/m]).
+
+    Its values are build-time options passed down to the parts, which hold the FMU
+    parameters under their full names: ``<name>.chamber.V``, ``<name>.chamber.E``,
+    ``<name>.piston.A``, ``<name>.vent.p``.
+
+    Options: A [m2] piston area (> 0); V [m3] chamber volume (> 0); E [Pa] bulk modulus
+        (None: the Volume's default, or the fluid's); p0 [Pa] start pressure of the chamber;
+        fluid (a Fluid, passed to the chamber)
+    Sub-components: chamber (Volume), piston (Piston), vent (Tank)
+    Ports (exposed): port (the chamber's, hydraulic), flange (the rod, translational)
+    """
+    A = Option(5.0e-4, "m2", "piston area (passed to piston.A)", min=0.0, min_inclusive=False)
+    V = Option(1.0e-4, "m3", "chamber volume (passed to chamber.V)", min=0.0,
+               min_inclusive=False)
+    E = Option(None, "Pa", "bulk modulus (passed to chamber.E; None: the Volume's default "
+               "or the fluid's)", kind=float, min=0.0, min_inclusive=False)
+    p0 = Option(0.0, "Pa", "initial chamber pressure (start value of chamber.p)")
+    fluid = fluid_option()
+
+    def setup(self):
+        # built here, so that they are named <name>.chamber, ... (see Component.add)
+        extra = {} if self.E is None else {"E": self.E}
+        chamber = self.add(Volume("chamber", p0=self.p0, V=self.V, fluid=self.fluid, **extra))
+        piston = self.add(Piston("piston", A=self.A))
+        vent = self.add(Tank("vent"))
+        self.connect(chamber.port, piston.port_A)
+        self.connect(piston.port_B, vent.port)
+        self.expose("port", chamber.port)
+        self.expose("flange", piston.flange)
+
+
 class DoubleActingCylinder(Component):
     """Double-acting, equal-area hydraulic cylinder in a fixed housing: the two compressible
     chambers, the piston area that couples them to the rod, the end stops and an optional

@@ -7,6 +7,7 @@ A bare expression ``e`` in the list means ``e = 0``.
 """
 from __future__ import annotations
 
+import contextvars
 import fnmatch
 import inspect
 import re
@@ -19,6 +20,19 @@ from .errors import ModelError
 from .variables import REQUIRED, Option, Param, ParamInfo, VarInfo, der, time
 
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+
+#: the full name of the composite whose setup() is running, plus "." ("" outside any): a
+#: component built inside it is named <prefix><name> from birth, since its symbols are named
+#: when it is built and renaming them afterwards would mean rewriting every expression it holds
+_PREFIX = contextvars.ContextVar("hydromech_component_prefix", default="")
+#: the fluid a System gives a composite's hydraulic sub-components while it rebuilds the
+#: composite (System.add with a fluid): taken by every component built with fluid=None
+_FLUID = contextvars.ContextVar("hydromech_default_fluid", default=None)
+
+
+def _valid_name(name) -> bool:
+    """An identifier, or the dotted full name of a sub-component (identifiers at each level)."""
+    return isinstance(name, str) and all(_NAME.match(part) for part in name.split("."))
 
 
 class Component:
@@ -59,48 +73,74 @@ class Component:
         # the signature it states
         cls.__signature__ = cls._signature() if cls.__init__ is Component.__init__ else None
 
+    def __new__(cls, *args, **kwargs):
+        self = super().__new__(cls)
+        # what the constructor was given (a subclass' own __init__ included), so that
+        # System.add can build a composite again with a System's fluid (see _rebuild)
+        self._init_args = (args, dict(kwargs))
+        return self
+
     def __init__(self, name: str, *args, **kwargs):
         cls = type(self)
-        if not isinstance(name, str) or not _NAME.match(name):
+        if not _valid_name(name):
             raise ModelError(f"component name {name!r} must be an identifier (letters, digits, _)")
-        self.name = name
+        self._given_name = name
+        # a rebuild in place (use_fluid, _rebuild) keeps the place in the hierarchy the
+        # component had; a new one takes it from the composite whose setup() builds it
+        if "_prefix" not in self.__dict__:
+            self._prefix = _PREFIX.get()
+        self.__dict__.setdefault("_parent", None)       # the composite it was added to
+        self.__dict__.setdefault("_system", None)       # name of the System it is in
+        #: the full name: "cyl.chamber_A" for sub-component chamber_A of composite cyl (its
+        #: symbols are named after it); local_name is the last part, "chamber_A"
+        self.name = self._prefix + name
+        self.local_name = self.name.rpartition(".")[2]
         self.ports: dict[str, Connector] = {}
+        #: sub-components {local name: component} (a composite's; see add)
+        self.children: dict[str, Component] = {}
+        #: inner ports shown as this component's own {port name: inner connector} (expose)
+        self.exposed: dict[str, Connector] = {}
+        #: connections between the ports of the sub-components and its own (connect)
+        self.inner_connections: list[tuple[Connector, Connector]] = []
         self.vars: dict[str, VarInfo] = {}
         self.params: dict[str, ParamInfo] = {}
         pos = cls.positional_args
         if len(args) > len(pos):
-            raise ModelError(f"{cls.__name__} '{name}': takes {len(pos)} positional "
+            raise ModelError(f"{cls.__name__} '{self.name}': takes {len(pos)} positional "
                              f"argument(s) after the name ({', '.join(pos) or 'none'}), "
                              f"got {len(args)}; give parameters and options as keywords")
         for key, value in zip(pos, args):
             if key in kwargs:
-                raise ModelError(f"{cls.__name__} '{name}': {key} given both positionally "
+                raise ModelError(f"{cls.__name__} '{self.name}': {key} given both positionally "
                                  "and as a keyword")
             kwargs[key] = value
         for old, new in cls.param_aliases.items():
             if old in kwargs:
-                warnings.warn(f"{cls.__name__} '{name}': the keyword {old} is deprecated; "
+                warnings.warn(f"{cls.__name__} '{self.name}': the keyword {old} is deprecated; "
                               f"write {new}", DeprecationWarning, stacklevel=2)
                 if new in kwargs:
-                    raise ModelError(f"{cls.__name__} '{name}': {old} and {new} are the same "
+                    raise ModelError(f"{cls.__name__} '{self.name}': {old} and {new} are the same "
                                      f"parameter; give {new} only")
                 kwargs[new] = kwargs.pop(old)
         declared, options = self.param_declarations(), self.option_declarations()
         given_options = [k for k in options if k in kwargs]
+        if cls.fluid_fields and "fluid" in options and kwargs.get("fluid") is None \
+                and _FLUID.get() is not None:
+            kwargs["fluid"] = _FLUID.get()
         if cls.fluid_fields and "fluid" in options:
             # the keywords as given, so that a System's fluid can rebuild the component
             self._given = dict(kwargs)
             fluid = options["fluid"].convert(kwargs.get("fluid"),
-                                             f"{cls.__name__} '{name}': option fluid")
+                                             f"{cls.__name__} '{self.name}': option fluid")
             if fluid is not None:       # the fluid sets defaults; explicit keywords win
                 for key, fname in cls.fluid_fields.items():
                     kwargs.setdefault(key, getattr(fluid, fname))
         for oname, decl in options.items():
             if oname in kwargs:
                 value = decl.convert(kwargs.pop(oname),
-                                     f"{cls.__name__} '{name}': option {oname}")
+                                     f"{cls.__name__} '{self.name}': option {oname}")
             elif decl.required:
-                raise ModelError(f"{cls.__name__} '{name}': option {oname} "
+                raise ModelError(f"{cls.__name__} '{self.name}': option {oname} "
                                  f"({decl.description or 'no default'}) must be given")
             else:
                 value = decl.default
@@ -108,21 +148,32 @@ class Component:
         self.configure(kwargs)
         unknown = set(kwargs) - set(declared)
         if unknown:
-            raise ModelError(f"{cls.__name__} '{name}': unknown parameter(s)/option(s) "
+            raise ModelError(f"{cls.__name__} '{self.name}': unknown parameter(s)/option(s) "
                              f"{', '.join(sorted(unknown))}; its parameters are "
                              f"{', '.join(declared) or 'none'}; its options are "
                              f"{', '.join(options) or 'none'}")
         for pname, decl in declared.items():
-            info = ParamInfo(sp.Symbol(f"{name}.{pname}", real=True), decl.default, decl.unit,
+            info = ParamInfo(sp.Symbol(f"{self.name}.{pname}", real=True), decl.default, decl.unit,
                              decl.description, decl.min, decl.max, decl.min_inclusive,
-                             decl.max_inclusive, owner=name, fit=decl.fit,
+                             decl.max_inclusive, owner=self.name, fit=decl.fit,
                              tunable=decl.tunable)
             value = kwargs.get(pname, decl.default)
+            if isinstance(value, sp.Basic) and not value.is_number:
+                raise ModelError(f"{cls.__name__} '{self.name}': parameter {pname} = {value}: "
+                                 "a parameter takes a number.  A composite passes values to "
+                                 "its sub-components as numbers: declare them as Options of "
+                                 "the composite (its Params are FMU parameters of its own "
+                                 "equations and cannot be bound to a sub-component's)")
             info.check(value)
             info.value = float(value)
             self.params[pname] = info
             setattr(self, pname, info.symbol)
-        self.setup()
+        # components built inside setup() are this one's sub-components: named under it
+        token = _PREFIX.set(self.name + ".")
+        try:
+            self.setup()
+        finally:
+            _PREFIX.reset(token)
         self._mark_given_starts(options, given_options)
         self.check_parameters()
 
@@ -219,7 +270,7 @@ class Component:
         if not self.fluid_fields or "fluid" not in self.option_declarations() \
                 or getattr(self, "fluid", None) is not None:
             return False
-        self.__init__(self.name, **{**self._given, "fluid": fluid})
+        self.__init__(self._given_name, **{**self._given, "fluid": fluid})
         return True
 
     def check_parameters(self) -> None:
@@ -251,6 +302,142 @@ class Component:
         """Declare a causal real output [unit]."""
         return self.add_port(RealOutput, name, unit=unit, description=description, nominal=nominal)
 
+    # ---- hierarchy: sub-components, inner connections, exposed ports ----------------------
+    def add(self, component: "Component") -> "Component":
+        """Make ``component`` a sub-component of this one and return it; call it in
+        :meth:`setup`, on a component built there (``self.add(Volume("chamber", V=1e-4))``),
+        so that it is named under this one from birth: ``<self.name>.chamber``, its variables
+        ``<self.name>.chamber.p``.  When a System adds this component it adds the whole tree
+        (see System.add); the compiler sees the sub-components as ordinary components."""
+        where = f"{type(self).__name__} '{self.name}'"
+        if not isinstance(component, Component):
+            raise ModelError(f"{where}: add() takes a Component, got {component!r}")
+        if self._system is not None or self._parent is not None:
+            raise ModelError(f"{where}: cannot add '{component.name}': '{self.name}' is "
+                             "already part of a system or composite; add sub-components in "
+                             "setup()")
+        if component._parent is not None:
+            raise ModelError(f"{where}: '{component.name}' is already a sub-component of "
+                             f"'{component._parent.name}'")
+        if component._system is not None:
+            raise ModelError(f"{where}: '{component.name}' is already in system "
+                             f"'{component._system}'")
+        local = component.local_name
+        if local in self.children:
+            raise ModelError(f"{where}: a sub-component named '{local}' exists already "
+                             f"(its sub-components are {', '.join(self.children)})")
+        if local in self.ports or local in self.exposed:
+            raise ModelError(f"{where}: '{local}' is the name of one of its ports; a "
+                             "sub-component needs another name")
+        if component.name != f"{self.name}.{local}":
+            raise ModelError(f"{where}: '{component.name}' was built outside its setup(); "
+                             f"build sub-components inside setup(), so that their variables "
+                             f"are named '{self.name}.{local}.*'")
+        component._parent = self
+        self.children[local] = component
+        return component
+
+    def connect(self, a, b, *more) -> None:
+        """Connect ports of this component's sub-components (their exposed ones included)
+        and its own, as System.connect does: ``a`` to ``b`` and to any further ones.  Give
+        connectors or their names relative to this component ("chamber.port", or "u" for
+        its own port u)."""
+        first = self._inner(a)
+        for other in (b,) + more:
+            other = self._inner(other)
+            if other is first:
+                raise ModelError(f"{type(self).__name__} '{self.name}': cannot connect "
+                                 f"{first.full_name} to itself")
+            if first.domain != other.domain:
+                raise ModelError(f"{type(self).__name__} '{self.name}': cannot connect "
+                                 f"{first.full_name} ({first.domain}) to {other.full_name} "
+                                 f"({other.domain}): incompatible domains")
+            self.inner_connections.append((first, other))
+
+    def expose(self, name: str, connector) -> Connector:
+        """Show the port ``connector`` of a sub-component (or a name "chamber.port") as this
+        component's port ``name`` and return it: a System (or an enclosing composite)
+        connects to it as the attribute ``cyl.name`` or by the name "cyl.name".  The attribute
+        is looked up in ``exposed`` each time (do not assign it), so it follows when
+        System.replace swaps the sub-component.  It stays the sub-component's connector (its
+        variables keep their names, ``cyl.chamber.port.p``); only the way to reach it is
+        new, so no equation is added."""
+        where = f"{type(self).__name__} '{self.name}'"
+        if not isinstance(name, str) or not _NAME.match(name):
+            raise ModelError(f"{where}: port name {name!r} must be an identifier")
+        if name in self.ports or name in self.exposed:
+            raise ModelError(f"{where}: port {name} declared twice")
+        if name in self.children:
+            raise ModelError(f"{where}: '{name}' is the name of a sub-component; an exposed "
+                             "port needs another name")
+        if hasattr(type(self), name) or name in self.__dict__:
+            raise ModelError(f"{where}: cannot expose a port as {name}: that is an attribute "
+                             f"of the {type(self).__name__} already")
+        c = self._inner(connector)
+        if c.owner is self:
+            raise ModelError(f"{where}: {c.full_name} is its own port already")
+        self.exposed[name] = c
+        return c
+
+    def get_port(self, name: str) -> Connector:
+        """The port ``name``: one declared by :meth:`add_port` or one exposed."""
+        if name in self.ports:
+            return self.ports[name]
+        if name in self.exposed:
+            return self.exposed[name]
+        raise ModelError(f"component '{self.name}' has no port {name}; its ports are "
+                         f"{', '.join([*self.ports, *self.exposed]) or 'none'}")
+
+    def __getattr__(self, name):
+        # only called when ordinary lookup fails: an exposed port by its name (cyl.port)
+        exposed = self.__dict__.get("exposed")
+        if exposed is not None and name in exposed:
+            return exposed[name]
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+
+    def walk(self):
+        """This component and every sub-component below it, parents before children, in
+        the order they were added."""
+        yield self
+        for child in self.children.values():
+            yield from child.walk()
+
+    def _inner(self, ref) -> Connector:
+        """The connector ``ref`` names, which must be this component's own port or one of
+        a direct sub-component's (declared or exposed)."""
+        where = f"{type(self).__name__} '{self.name}'"
+        if isinstance(ref, str):
+            head, _, port = ref.rpartition(".")
+            owner = self if not head else self.children.get(head)
+            if owner is None:
+                raise ModelError(f"{where}: unknown connection target '{ref}': no "
+                                 f"sub-component '{head}' (it has "
+                                 f"{', '.join(self.children) or 'none'})")
+            return owner.get_port(port)
+        if isinstance(ref, Connector):
+            reachable = [*self.ports.values(), *self.exposed.values()]
+            for child in self.children.values():
+                reachable += [*child.ports.values(), *child.exposed.values()]
+            if any(ref is c for c in reachable):
+                return ref
+            raise ModelError(f"{where}: cannot connect {ref.full_name}: it is not a port of "
+                             f"'{self.name}' or of one of its sub-components "
+                             f"({', '.join(self.children) or 'none'}); add the component "
+                             "first, or expose the port of a deeper one")
+        raise ModelError(f"{where}: unknown connection target {ref!r}; give a connector or "
+                         "its name 'subcomponent.port'")
+
+    def _rebuild(self, fluid) -> None:
+        """Build this composite again in place, as constructed, with every hydraulic
+        sub-component that was given no fluid taking ``fluid`` (a System's; see System.add).
+        Connectors are new objects afterwards; names and symbols are the same."""
+        args, kwargs = self._init_args
+        token = _FLUID.set(fluid)
+        try:
+            self.__init__(*args, **kwargs)
+        finally:
+            _FLUID.reset(token)
+
     def variable(self, name, unit="", description="", start=0.0, nominal=1.0,
                  state_select="default", min=None, max=None) -> sp.Symbol:
         """Declare an internal time-varying variable and return its symbol ``<comp>.<name>``."""
@@ -274,7 +461,8 @@ class Component:
     time = time
 
     def all_vars(self) -> list[VarInfo]:
-        """Internal and connector variables of this component."""
+        """Internal and connector variables of this component (its sub-components' are
+        theirs, exposed ports included)."""
         out = list(self.vars.values())
         for p in self.ports.values():
             out.extend(p.vars.values())

@@ -53,20 +53,55 @@ class System:
 
     # ---- building -------------------------------------------------------------------------
     def add(self, component: Component) -> Component:
-        """Add a component and return it.  Names must be unique within the system."""
+        """Add a component and return it.  Names must be unique within the system.
+
+        A composite (a component with sub-components, see Component.add) is flattened here:
+        it and every component below it go into ``components`` under their full names
+        ("cyl", "cyl.chamber", ...), parents first, and its inner connections into
+        ``connections``, so the compiler, the FMU export and the diagnosis see ordinary
+        components and connections.  With a system ``fluid``, a composite holding hydraulic
+        components without a fluid of their own is built again first, each of them taking
+        it (start values set with set_start before are then rebuilt from the options)."""
         if not isinstance(component, Component):
             raise ModelError(f"system '{self.name}': add() takes a Component, got {component!r}")
+        parent = getattr(component, "_parent", None)
+        if parent is not None:
+            raise ModelError(f"system '{self.name}': '{component.name}' is a sub-component of "
+                             f"'{parent.name}'; add '{parent.name}' instead")
+        if component.children and component._system is not None:
+            raise ModelError(f"system '{self.name}': composite '{component.name}' is already "
+                             f"in system '{component._system}'; build another one")
+        head = component.name.rpartition(".")[0]
+        if head and head not in self.components:
+            raise ModelError(f"system '{self.name}': '{component.name}' is a full name under "
+                             f"'{head}', which is not a component of this system")
         if component.name in self.components or component.name in self.inputs \
                 or component.name in self.outputs:
             raise ModelError(f"system '{self.name}': a component or variable named "
                              f"'{component.name}' already exists")
         fluid = getattr(self, "fluid", None)
         if fluid is not None:
-            component.use_fluid(fluid)
-        self.components[component.name] = component
+            if component.children:
+                if any(c.fluid_fields and getattr(c, "fluid", 0) is None
+                       for c in component.walk()):
+                    component._rebuild(fluid)
+            else:
+                component.use_fluid(fluid)
+        tree = list(component.walk())
+        for c in tree[1:]:
+            if c.name in self.components:
+                raise ModelError(f"system '{self.name}': a component named '{c.name}' "
+                                 f"already exists (a sub-component of '{component.name}')")
+        for c in tree:
+            self.components[c.name] = c
+        if component.children:
+            for c in tree:
+                c._system = self.name
+                self.connections.extend(c.inner_connections)
         return component
 
     def __getitem__(self, name: str) -> Component:
+        """The component of full name ``name`` ("cyl" or "cyl.chamber")."""
         try:
             return self.components[name]
         except KeyError:
@@ -158,17 +193,35 @@ class System:
         return component
 
     def remove(self, name: str) -> None:
-        """Remove component ``name``; it must no longer be connected or used by an output."""
+        """Remove component ``name``; it must no longer be connected or used by an output.
+        A composite goes with its sub-components and inner connections; a sub-component
+        cannot be removed on its own."""
         comp = self[name]
-        ports = set(comp.ports.values())
-        if any(a in ports or b in ports for a, b in self.connections):
+        if comp._parent is not None:
+            raise ModelError(f"system '{self.name}': '{name}' is a sub-component of "
+                             f"'{comp._parent.name}'; remove '{comp._parent.name}'")
+        tree = list(comp.walk())
+        ports = {p for c in tree for p in c.ports.values()}
+        # a connection inside the composite goes with it; one to the outside keeps it
+        if any((a in ports) != (b in ports) if comp.children else (a in ports or b in ports)
+               for a, b in self.connections):
             raise ModelError(f"system '{self.name}': component '{name}' is still connected")
-        del self.components[name]
+        for c in tree:
+            del self.components[c.name]
+        if comp.children:
+            self.connections = [(a, b) for a, b in self.connections
+                                if a not in ports and b not in ports]
+            for c in tree:
+                c._system = None
 
     def replace(self, name: str, component: Component) -> Component:
         """Swap component ``name`` for ``component``, which must have ports of the same names
         (e.g. a cylinder for one with entrained air); its connections are kept."""
         old = self[name]
+        if old.children or component.children:
+            raise ModelError(f"system '{self.name}': cannot replace '{name}': replacing a "
+                             "composite, or by one, is not supported; replace its "
+                             "sub-components one by one")
         missing = set(old.ports) - set(component.ports)
         if missing:
             raise ModelError(f"system '{self.name}': cannot replace '{name}' by a "
@@ -179,6 +232,22 @@ class System:
         self.connections = [(swap.get(a, a), swap.get(b, b)) for a, b in self.connections]
         del self.components[name]
         self.components[component.name] = component
+        parent = old._parent
+        if parent is not None:
+            # the composite's view follows: its child, its exposed ports, the ones of the
+            # composites above that expose them again, and the inner connections it holds
+            if component.name != name:
+                raise ModelError(f"system '{self.name}': '{name}' is a sub-component of "
+                                 f"'{parent.name}': its replacement must have the same name")
+            component._parent, old._parent = parent, None
+            component._system = old._system
+            parent.children[old.local_name] = component
+            up = parent
+            while up is not None:
+                up.exposed = {k: swap.get(c, c) for k, c in up.exposed.items()}
+                up.inner_connections = [(swap.get(a, a), swap.get(b, b))
+                                        for a, b in up.inner_connections]
+                up = up._parent
         subs = {}
         for k, p in old.ports.items():
             for x, y in zip(p.across_symbols() + p.through_symbols(),
@@ -247,11 +316,13 @@ class System:
         if isinstance(ref, str):
             if ref in self.inputs:
                 return self.inputs[ref]
-            comp, _, port = ref.partition(".")
+            # "comp.port", "cyl.chamber.port" (a sub-component's) or "cyl.port_A" (exposed)
+            comp, _, port = ref.rpartition(".")
             if comp not in self.components:
                 raise ModelError(f"system '{self.name}': unknown connection target '{ref}': "
                                  f"no component '{comp}'")
-            ports = self.components[comp].ports
+            c = self.components[comp]
+            ports = {**c.ports, **c.exposed}
             if port not in ports:
                 raise ModelError(f"system '{self.name}': unknown connection target '{ref}': "
                                  f"component '{comp}' has ports {', '.join(ports) or 'none'}")
