@@ -1,6 +1,6 @@
 """The README's "Extending hydromech" snippets run as written, in order, in one namespace,
 and say what they claim: the component's spring law, the pass' states, the candidate found
-by the structure alone."""
+by the structure alone, the composite's hierarchical names."""
 import os
 import re
 
@@ -19,7 +19,7 @@ def test_the_extending_snippets_run_and_do_what_they_say(capsys):
     from hydromech.diagnose import candidates
     names, makers = list(candidates._NAMES), list(candidates._MAKERS)
     blocks = _snippets()
-    assert len(blocks) == 3
+    assert len(blocks) == 4
     ns: dict = {}
     try:
         for code in blocks:
@@ -29,6 +29,9 @@ def test_the_extending_snippets_run_and_do_what_they_say(capsys):
         assert "states: m.s, m.v" in out[0] or "states: m.v, m.s" in out[0], out[0]
         # the effect: one candidate, placed on the spring by its type
         assert out[1] == "['spring_preload:k']"
+        # the composite: its parts' states under their full names
+        assert out[2] == "load.s, load.v, ram.chamber.p", out[2]
+        assert ns["rig"]["ram.chamber"].params["V"].value == 2e-4
         # the component's law, against the closed form f = c (s_b - s_a - l_0) + F_0
         for preloaded, F_0 in ((True, 3.0), (False, 0.0)):
             k = ns["PreloadedSpring"]("k2", c=200.0, F_0=3.0, l_0=0.05, preloaded=preloaded)

@@ -336,3 +336,26 @@ def test_unknown_inner_and_system_targets_are_named():
     with pytest.raises(ModelError, match=r"'x.y' is a full name under 'x', which is not a "
                                          r"component"):
         s.add(tr.Mass("x.y"))
+
+
+class _SpringsInSeries(Component):
+    """Two springs of stiffness c in series: c / 2 between the exposed flange_a, flange_b."""
+    c = Option(100.0, "N/m", "stiffness of each spring", min=0.0, min_inclusive=False)
+
+    def setup(self):
+        k1 = self.add(tr.Spring("k1", c=self.c))
+        k2 = self.add(tr.Spring("k2", c=self.c))
+        self.connect(k1.flange_b, k2.flange_a)
+        self.expose("flange_a", k1.flange_a)
+        self.expose("flange_b", k2.flange_b)
+
+
+def test_a_composite_is_inserted_by_its_exposed_ports():
+    s = System("ins")
+    g, m = s.add(tr.Fixed("g")), s.add(tr.Mass("m", m=1.0, s0=0.1))
+    s.connect(g.flange, m.flange)
+    k = s.insert(_SpringsInSeries("k", c=200.0), g.flange, m.flange)
+    assert s.connections_of("k.flange_b") == [m.flange]
+    assert s.connections_of("k.flange_a") == [g.flange]
+    assert k.flange_a is s["k.k1"].flange_a
+    assert len(s.compile().states) == 2                 # the mass on the series springs

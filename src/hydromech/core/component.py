@@ -47,6 +47,15 @@ class Component:
 
     ``positional_args``: the names (options or parameters) the constructor also takes
     positionally after the name, in order (``TablePlayback("tab", times, values)``).
+
+    Hierarchy: in :meth:`setup` a component may build sub-components and :meth:`add` them,
+    :meth:`connect` their ports (and its own), and :meth:`expose` an inner port as its own.
+    A component built inside another's setup() is named under it from birth: its ``name`` is
+    the full name ("cyl.chamber"), ``local_name`` the identifier it was given ("chamber"),
+    and its symbols are named after the full name ("cyl.chamber.p").  System.add flattens
+    such a composite into its components and connections (see System.add).  Values go down
+    as numbers: an Option of the composite passed to the sub-component's constructor; the
+    sub-component's parameter is the FMU parameter.
     """
 
     #: option or parameter names the constructor accepts positionally after ``name``

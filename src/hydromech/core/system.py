@@ -188,8 +188,8 @@ class System:
         self.disconnect(a, b)
         if self.components.get(component.name) is not component:
             self.add(component)
-        self.connect(a, component.ports[port_a])
-        self.connect(component.ports[port_b], b)
+        self.connect(a, component.get_port(port_a))     # a composite's exposed ports too
+        self.connect(component.get_port(port_b), b)
         return component
 
     def remove(self, name: str) -> None:
