@@ -236,10 +236,18 @@ def page(short, cls) -> str:
     else:
         lines += ["(none besides the port variables)", ""]
 
+    if obj.children:       # a composite: its parts, under full names <name>.<part>
+        lines += [".. rubric:: Sub-components", ""]
+        rows = [[f"``{n}``", f"``{type(c).__name__}``", f"``{c.name}``"]
+                for n, c in obj.children.items()]
+        lines += _list_table(["name", "class", f"full name in ``{INSTANCE}``"], rows,
+                             [20, 30, 50])
     lines += [".. rubric:: Ports", ""]
-    if obj.ports:
+    # exposed ports are a sub-component's connectors, shown as the composite's own
+    ports = {**obj.ports, **obj.exposed}
+    if ports:
         rows = []
-        for n, p in obj.ports.items():
+        for n, p in ports.items():
             kind = getattr(p, "direction", None) or p.domain
             vs = []
             for attr, unit, desc, _ in p.across:
@@ -247,6 +255,8 @@ def page(short, cls) -> str:
                           f"[{unit or '1'}] ({'across' if kind not in ('input', 'output') else kind})")
             for attr, unit, desc, _ in p.through:
                 vs.append(f"{attr} [{unit or '1'}] (through, positive into the component)")
+            if n in obj.exposed:
+                vs.append(f"exposed: ``{p.full_name}``")
             rows.append([f"``{n}``", f"{type(p).__name__} ({kind})", "; ".join(vs)])
         lines += _list_table(["port", "connector", "variables"], rows, [14, 26, 60])
     else:

@@ -6,6 +6,7 @@ closed form."""
 from __future__ import annotations
 
 import math
+import pickle
 import re
 import zipfile
 
@@ -206,6 +207,11 @@ def test_copy_is_independent_and_keeps_the_tree():
     assert "play_d" not in s.components
     assert str(s.compile()) != str(c.compile())
     assert str(s.compile()) == str(s.copy().compile())
+    # pickled (a study's or a diagnosis' worker process): the same tree, the same model
+    p = pickle.loads(pickle.dumps(s))
+    assert p["st.drive"].children["cyl"] is p["st.drive.cyl"]
+    assert p["st.drive"].port is p["st.drive.cyl.chamber"].port
+    assert str(p.compile()) == str(s.compile())
 
 
 def test_remove_takes_the_tree_and_replace_updates_the_composite():
@@ -217,6 +223,11 @@ def test_remove_takes_the_tree_and_replace_updates_the_composite():
         s.remove("cyl")
     with pytest.raises(ModelError, match=r"'cyl.chamber' is a sub-component of 'cyl'"):
         s.remove("cyl.chamber")
+    before = s["cyl.chamber"]
+    with pytest.raises(ModelError, match=r"'cyl.chamber' is a sub-component of 'cyl': its "
+                                         r"replacement must have the same name"):
+        s.replace("cyl.chamber", Volume("other"))
+    assert s["cyl.chamber"] is before and "other" not in s.components   # nothing changed
     # a sub-component swapped for one of the same name: the composite's view follows
     new = Volume("cyl.chamber", V=2e-4)
     s.replace("cyl.chamber", new)
@@ -359,3 +370,41 @@ def test_a_composite_is_inserted_by_its_exposed_ports():
     assert s.connections_of("k.flange_a") == [g.flange]
     assert k.flange_a is s["k.k1"].flange_a
     assert len(s.compile().states) == 2                 # the mass on the series springs
+
+
+class _Pusher(Component):
+    """A composite with a port of its own: the signal input F [N], passed inside to a Force
+    on a Mass; the mass' flange exposed."""
+
+    def setup(self):
+        self.F = self.input("F", "N", "push force", nominal=1e3)
+        force = self.add(tr.Force("force"))
+        body = self.add(tr.Mass("body", m=2.0))
+        self.connect(force.flange, body.flange)
+        self.connect(self.F, "force.f")              # its own port, to a sub-component's
+        self.expose("flange", body.flange)
+
+
+def test_a_composite_port_of_its_own_carries_a_signal_inside():
+    s = System("push")
+    s.add(_Pusher("p"))
+    F = s.add_input("F_in", "N")
+    s.connect(F, "p.F")
+    model = s.compile()
+    assert str(model.inputs[0]) == "F_in"
+    # the body accelerates with F / m: der(p.body.v) = F_in / 2 once the aliases are in
+    names = {str(v) for v in model.var_info}
+    assert {"p.F", "p.force.f", "p.body.v"} <= names
+
+
+def test_diagnosis_candidates_name_and_build_on_the_sub_components():
+    from hydromech.diagnose.candidates import Context, candidates_for
+    s = _cylinder_on_a_mass(True)
+    ctx = Context(outputs=["x"], inputs=[], scale={"x": 1e-3}, units={"x": "m"},
+                  duration=1.0, dt=1e-3)
+    found = {c.key: c for c in candidates_for(s, ctx)}
+    assert {"parameter:cyl.chamber.V", "parameter:cyl.chamber.E",
+            "friction:cyl.piston"} <= set(found)
+    built = found["friction:cyl.piston"].build(s)      # a friction put on the piston's rod
+    assert built is not s and "friction_cyl_piston" in built.components
+    assert len(built.compile().states) == len(s.compile().states)

@@ -11,6 +11,7 @@ import contextvars
 import fnmatch
 import inspect
 import re
+import types
 import warnings
 
 import sympy as sp
@@ -57,6 +58,15 @@ class Component:
     as numbers: an Option of the composite passed to the sub-component's constructor; the
     sub-component's parameter is the FMU parameter.
     """
+
+    # the hierarchy's defaults, read-only, for a component unpickled from before it existed
+    # (__init__ gives every new component its own)
+    _prefix = ""
+    _parent = None
+    _system = None
+    children = types.MappingProxyType({})
+    exposed = types.MappingProxyType({})
+    inner_connections = ()
 
     #: option or parameter names the constructor accepts positionally after ``name``
     positional_args: tuple[str, ...] = ()

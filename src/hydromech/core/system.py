@@ -222,6 +222,10 @@ class System:
             raise ModelError(f"system '{self.name}': cannot replace '{name}': replacing a "
                              "composite, or by one, is not supported; replace its "
                              "sub-components one by one")
+        parent = old._parent
+        if parent is not None and component.name != name:
+            raise ModelError(f"system '{self.name}': '{name}' is a sub-component of "
+                             f"'{parent.name}': its replacement must have the same name")
         missing = set(old.ports) - set(component.ports)
         if missing:
             raise ModelError(f"system '{self.name}': cannot replace '{name}' by a "
@@ -232,13 +236,9 @@ class System:
         self.connections = [(swap.get(a, a), swap.get(b, b)) for a, b in self.connections]
         del self.components[name]
         self.components[component.name] = component
-        parent = old._parent
         if parent is not None:
             # the composite's view follows: its child, its exposed ports, the ones of the
             # composites above that expose them again, and the inner connections it holds
-            if component.name != name:
-                raise ModelError(f"system '{self.name}': '{name}' is a sub-component of "
-                                 f"'{parent.name}': its replacement must have the same name")
             component._parent, old._parent = parent, None
             component._system = old._system
             parent.children[old.local_name] = component
