@@ -408,3 +408,23 @@ def test_diagnosis_candidates_name_and_build_on_the_sub_components():
     built = found["friction:cyl.piston"].build(s)      # a friction put on the piston's rod
     assert built is not s and "friction_cyl_piston" in built.components
     assert len(built.compile().states) == len(s.compile().states)
+
+
+def _period(run):
+    """The oscillation's period [s]: mean spacing of the upward crossings of the mean."""
+    t, x = run["time"], run["x"]
+    mid = x - 0.5 * (x.max() + x.min())
+    return float(np.mean(np.diff(t[1:][(mid[:-1] < 0) & (mid[1:] >= 0)])))
+
+
+def test_a_study_varies_a_sub_component_parameter_by_its_full_name(station_fmu):
+    """The rod mass as a study variable by its full name: the period of the oil column's
+    oscillation grows as sqrt(m) (2 pi sqrt(m / k))."""
+    from hydromech import study
+    table = study.run(station_fmu, study.grid({"st.drive.rod.m": [10.0, 40.0]}),
+                      {"period": _period}, stop_time=1.0, output_interval=1e-4, output=["x"],
+                      start_values={"supply.p": 0.0, "st.drive.cyl.chamber.p": 5e4,
+                                    "st.feed.R": 1e15}, backend="serial")
+    periods = list(table["period"])
+    for m, T in zip((10.0, 40.0), periods):
+        assert T == pytest.approx(2 * math.pi * math.sqrt(m / K_HYD), rel=1e-2)
