@@ -16,7 +16,7 @@ import warnings
 
 import sympy as sp
 
-from .connectors import Connector, RealInput, RealOutput
+from .connectors import Connector, RealInput, RealOutput, check_connectable
 from .errors import ModelError
 from .variables import REQUIRED, Option, Param, ParamInfo, VarInfo, der, time
 
@@ -364,13 +364,7 @@ class Component:
         first = self._inner(a)
         for other in (b,) + more:
             other = self._inner(other)
-            if other is first:
-                raise ModelError(f"{type(self).__name__} '{self.name}': cannot connect "
-                                 f"{first.full_name} to itself")
-            if first.domain != other.domain:
-                raise ModelError(f"{type(self).__name__} '{self.name}': cannot connect "
-                                 f"{first.full_name} ({first.domain}) to {other.full_name} "
-                                 f"({other.domain}): incompatible domains")
+            check_connectable(f"{type(self).__name__} '{self.name}'", first, other)
             self.inner_connections.append((first, other))
 
     def expose(self, name: str, connector) -> Connector:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import sympy as sp
 
+from .errors import ModelError
 from .variables import VarInfo
 
 
@@ -41,6 +42,16 @@ class Connector:
 
     def __repr__(self):
         return f"<{type(self).__name__} {self.full_name}>"
+
+
+def check_connectable(where: str, first: Connector, other: Connector) -> None:
+    """Raise ModelError, naming ``where`` (the system or composite that connects), when
+    ``first`` and ``other`` cannot be connected: a connector to itself, or two domains."""
+    if other is first:
+        raise ModelError(f"{where}: cannot connect {first.full_name} to itself")
+    if first.domain != other.domain:
+        raise ModelError(f"{where}: cannot connect {first.full_name} ({first.domain}) to "
+                         f"{other.full_name} ({other.domain}): incompatible domains")
 
 
 class Flange(Connector):

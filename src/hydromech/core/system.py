@@ -6,7 +6,7 @@ import re
 import sympy as sp
 
 from .component import Component
-from .connectors import Connector, RealInput, RealOutput
+from .connectors import Connector, RealInput, RealOutput, check_connectable
 from .errors import ModelError
 from .variables import VarInfo
 
@@ -147,13 +147,7 @@ class System:
         first = self._resolve(a)
         for other in (b,) + more:
             other = self._resolve(other)
-            if other is first:
-                raise ModelError(f"system '{self.name}': cannot connect {first.full_name} "
-                                 "to itself")
-            if first.domain != other.domain:
-                raise ModelError(f"system '{self.name}': cannot connect {first.full_name} "
-                                 f"({first.domain}) to {other.full_name} ({other.domain}): "
-                                 "incompatible domains")
+            check_connectable(f"system '{self.name}'", first, other)
             self.connections.append((first, other))
 
     # ---- editing (used by the diagnosis to add physics to a model) --------------------------
