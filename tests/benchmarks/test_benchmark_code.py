@@ -81,3 +81,24 @@ def test_growth_exponent_is_the_log_log_slope():
 def test_event_kinds_name_friction_and_play_indicators():
     kinds = run.event_kinds(build_rig("updated", interface="play"))
     assert kinds.count("stick-slip") == 2 and kinds.count("impact") == 2
+
+
+def test_the_monte_carlo_metrics_are_the_tracking_error_of_the_rig(export):
+    """benchmarks/study_backends.py's metrics on one run of the rig equal the tracking
+    error computed here from the same simulation (x_piston against reference / K_sx), and
+    RMS <= peak, as for any signal."""
+    from benchmarks import study_backends
+    from rig_recordings import excitation
+    t, ref = excitation("fatigue", 0.3, 1000.0)
+    table = np.array(list(zip(t, ref)), dtype=[("time", float), ("reference", float)])
+    res = hydromech.simulate(export(build_rig("updated", friction=True)), stop_time=t[-1],
+                             input=table, output=["x_piston", "F_loadcell"],
+                             output_interval=1e-3)
+    run = type("R", (), {"time": res["time"], "input": table,
+                         "__getitem__": lambda self, k: res[k]})()
+    m = study_backends.metrics(PARAMETERS["updated"]["K_sx"])
+    e = res["x_piston"] - np.interp(res["time"], t, ref) / PARAMETERS["updated"]["K_sx"]
+    assert m["rms_error"](run) == pytest.approx(np.sqrt(np.mean(e**2)), rel=1e-12)
+    assert m["peak_error"](run) == pytest.approx(np.max(np.abs(e)), rel=1e-12)
+    assert m["peak_force"](run) == pytest.approx(np.max(np.abs(res["F_loadcell"])), rel=1e-12)
+    assert 0 < m["rms_error"](run) <= m["peak_error"](run)
