@@ -832,6 +832,19 @@ def _first_passing(queue, attempt):
     return None, None, lost
 
 
+def _chaos_bar(jitter: float) -> float:
+    """The judged-SSE change a fit must exceed on a chaotic model: CHAOS_Z standard
+    deviations of the difference of two realisations of its chaos, each spread by ``jitter``
+    (hence sqrt(2)); 0 on a model without chaos."""
+    return CHAOS_Z * np.sqrt(2.0) * jitter
+
+
+def _with(c: Candidate, values: dict, name: str, x: float) -> dict:
+    """``values`` with the fit parameter ``name`` and the parameters tied to it (c.tie) set
+    to ``x``."""
+    return dict(values, **{name: x}, **{t: x for t, src in c.tie.items() if src == name})
+
+
 def _try(session, setup, model: _Model, choice: _Choice, r, c: Candidate, sse_cur, n_valid,
          ratio, variant, k, log, label="best"):
     """Ask the bars of one round of a fitted candidate: (new model, Effect, '') when it is
@@ -844,8 +857,7 @@ def _try(session, setup, model: _Model, choice: _Choice, r, c: Candidate, sse_cu
     alts = [_effect(cc, rr).brief() for rr, cc in choice.close if cc is not c]
     effect = _effect(c, r, k)
     effect.alternatives = alts
-    # two realisations of chaos differ by sqrt(2) times the spread of one
-    chaos_bar = CHAOS_Z * np.sqrt(2.0) * model.comp.sse_jitter
+    chaos_bar = _chaos_bar(model.comp.sse_jitter)
     if gain < MIN_GAIN or crit_new >= crit_old or sse_cur - r.sse_valid <= chaos_bar:
         effect.reason = (f"cuts the judged error by {gain:.0%} only (needs {MIN_GAIN:.0%})"
                          if gain < MIN_GAIN else "does not pay for its parameters"
@@ -886,8 +898,6 @@ def _chaos_range(setup: _Setup, new: _Model, c: Candidate, r: fitting.FitResult,
     the fitted value is 0.  Reporting only: no decision reads it."""
     jitter = new.comp.sse_jitter
     p0 = c.params[0]
-    if p0.name not in r.values:
-        return {}
     x0 = r.values.get(p0.name)
     if not jitter > 0 or not x0:
         return {}
@@ -896,11 +906,11 @@ def _chaos_range(setup: _Setup, new: _Model, c: Candidate, r: fitting.FitResult,
     t0 = _time.perf_counter()
     sses = {}
     for x in xs:
-        values = {p0.name: x, **{t: x for t, src in c.tie.items() if src == p0.name}}
-        sses[x] = fitting.sse(new.problem, _run_raw(new.problem, values), setup.valid)
+        sses[x] = fitting.sse(new.problem, _run_raw(new.problem, _with(c, {}, p0.name, x)),
+                              setup.valid)
     grid = sorted(sses)
     i = min(range(len(grid)), key=lambda j: sses[grid[j]])
-    bar = sses[grid[i]] + CHAOS_Z * np.sqrt(2.0) * jitter
+    bar = sses[grid[i]] + _chaos_bar(jitter)
     # the contiguous run of values that fit, around the best one
     lo = hi = i
     while lo > 0 and sses[grid[lo - 1]] <= bar:
@@ -909,8 +919,7 @@ def _chaos_range(setup: _Setup, new: _Model, c: Candidate, r: fitting.FitResult,
         hi += 1
 
     def translated(x):
-        return c.translate(dict(r.values, **{p0.name: x},
-                                **{t: x for t, src in c.tie.items() if src == p0.name}))
+        return c.translate(_with(c, r.values, p0.name, x))
     base, probe = c.translate(r.values), translated(2.0 * x0)
     at_lo, at_hi, at_best = translated(grid[lo]), translated(grid[hi]), translated(grid[i])
     ranges = {}
@@ -1078,12 +1087,7 @@ def _effect(c: Candidate, r: fitting.FitResult, round_: int = 0, reason: str = "
         for name, sd in r.std.items():
             if not sd:
                 continue
-            bumped = dict(r.values)
-            bumped[name] = r.values[name] + sd
-            for tied, src in c.tie.items():
-                if src == name:
-                    bumped[tied] = bumped[name]
-            dv = c.translate(bumped).get(k)
+            dv = c.translate(_with(c, r.values, name, r.values[name] + sd)).get(k)
             if isinstance(dv, (float, int, np.floating)):
                 var += (dv - v) ** 2
         unc[k] = float(np.sqrt(var))
