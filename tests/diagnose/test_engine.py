@@ -239,8 +239,11 @@ def test_the_chaos_range_is_where_the_judged_error_stays_within_the_chaos_bar(mo
     """On a chaotic model the principal parameter is reported with the range of values that
     fit as well as the best one scanned: a judged error parabolic in ln(x), SSE = S0 +
     A ln(x / x_best)^2, stays within the bar b = CHAOS_Z sqrt(2) jitter of the best scanned
-    value x_s for ln(x / x_best)^2 <= ln(x_s / x_best)^2 + b / A; a falling translation
-    swaps the sides; a model without chaos gets none."""
+    value x_s for ln(x / x_best)^2 <= ln(x_s / x_best)^2 + b / A.  Between the last
+    scanned value within the bar and the first beyond it the edge is interpolated: a chord
+    of the convex error crosses the bar inside the true edge, so the reported edge lies
+    between that scanned value and the closed-form edge.  A falling translation swaps the
+    sides; a model without chaos gets none."""
     from types import SimpleNamespace
     from hydromech.diagnose import engine, fitting
     from hydromech.diagnose.candidates import Candidate, FitParam
@@ -259,12 +262,15 @@ def test_the_chaos_range_is_where_the_judged_error_stays_within_the_chaos_bar(mo
     half = np.sqrt(np.log(x_s / x_best) ** 2 + engine.CHAOS_Z * np.sqrt(2.0) * jitter / A)
     inside = [x for x in grid if abs(np.log(x / x_best)) <= half]
     assert 3 <= len(inside) < len(grid)        # the bar closes the range on both sides
-    assert out["a"]["low"] == pytest.approx(min(inside))
-    assert out["a"]["high"] == pytest.approx(max(inside))
+    edges = x_best * np.exp(-half), x_best * np.exp(half)
+    low, high = out["a"]["low"], out["a"]["high"]
+    assert edges[0] < low < min(inside) and max(inside) < high < edges[1]
+    # the chord's crossing is closer to the true edge than to the scanned value
+    assert low - edges[0] < min(inside) - low and edges[1] - high < high - max(inside)
     assert out["a"]["best_scanned"] == pytest.approx(x_s)
     assert not out["a"]["low_open"] and not out["a"]["high_open"]
-    assert out["inverse"]["low"] == pytest.approx(1 / max(inside))
-    assert out["inverse"]["high"] == pytest.approx(1 / min(inside))
+    assert out["inverse"]["low"] == pytest.approx(1 / high)
+    assert out["inverse"]["high"] == pytest.approx(1 / low)
     assert "fixed" not in out                  # not moved by the principal parameter
     # a flat judged error: every scanned value fits, both sides stay open
     monkeypatch.setattr(fitting, "sse", lambda p, x, mask: S0)

@@ -728,9 +728,11 @@ def _accept(session, setup, model: _Model, c: Candidate, r: fitting.FitResult, v
     spec = replace(spec, params=[replace(p, lower=r.ranges.get(p.name, (p.lower, p.upper))[0],
                                          upper=r.ranges.get(p.name, (p.lower, p.upper))[1])
                                  for p in spec.params])
-    polished = session.pool.map(fitting.worker_polish, [(pc, spec, x_best)],
-                                fitting.crashed_fit)[0]
-    if polished.ok and polished.sse_valid < sse_r:
+    # (not on a chaotic model: there the gradient sees the chaos' scatter, and taking a
+    # lower judged error would take a luckier realisation, off the bowl's vertex)
+    polished = (session.pool.map(fitting.worker_polish, [(pc, spec, x_best)],
+                                 fitting.crashed_fit)[0] if not fitting.is_chaotic(pc) else None)
+    if polished is not None and polished.ok and polished.sse_valid < sse_r:
         log.append(f"  polished {c.key}: judged SSE {sse_r:.4g} -> {polished.sse_valid:.4g}")
         polished.ranges, polished.at_bound = r.ranges, [
             p.name for p in spec.params if fitting.on_bound(p, polished.values[p.name])]
@@ -918,10 +920,22 @@ def _chaos_range(setup: _Setup, new: _Model, c: Candidate, r: fitting.FitResult,
     while hi < len(grid) - 1 and sses[grid[hi + 1]] <= bar:
         hi += 1
 
+    def edge(inside, outside):
+        # where the judged error crosses the bar between a scanned value within it and the
+        # next one beyond (log-linear, as the grid is geometric): a range narrower than the
+        # scan's step is not reported as one point
+        if outside is None:
+            return grid[inside]
+        a, b = sses[grid[inside]], sses[grid[outside]]
+        t = (bar - a) / (b - a) if b > a else 0.0
+        return grid[inside] * (grid[outside] / grid[inside]) ** float(np.clip(t, 0.0, 1.0))
+    x_lo = edge(lo, lo - 1 if lo > 0 else None)
+    x_hi = edge(hi, hi + 1 if hi < len(grid) - 1 else None)
+
     def translated(x):
         return c.translate(_with(c, r.values, p0.name, x))
     base, probe = c.translate(r.values), translated(2.0 * x0)
-    at_lo, at_hi, at_best = translated(grid[lo]), translated(grid[hi]), translated(grid[i])
+    at_lo, at_hi, at_best = translated(x_lo), translated(x_hi), translated(grid[i])
     ranges = {}
     for key, v in base.items():
         if not isinstance(v, (float, int, np.floating)) or probe.get(key) == v:
@@ -934,7 +948,7 @@ def _chaos_range(setup: _Setup, new: _Model, c: Candidate, r: fitting.FitResult,
                        "best_scanned": float(at_best[key])}
     log.append(f"  chaos range of {p0.name} (judged SSE within {bar - sses[grid[i]]:.4g} of the "
                f"best, x {RANGE_FACTORS[0]:g} .. {RANGE_FACTORS[-1]:g} of the fit): "
-               f"{grid[lo]:.4g} .. {grid[hi]:.4g}, best {grid[i]:.4g}, fit {x0:.4g}; "
+               f"{x_lo:.4g} .. {x_hi:.4g}, best {grid[i]:.4g}, fit {x0:.4g}; "
                f"{_time.perf_counter() - t0:.0f} s; judged SSE "
                + ", ".join(f"{x:.3g}: {sses[x]:.4g}" for x in grid))
     return ranges

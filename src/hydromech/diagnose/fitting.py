@@ -444,6 +444,85 @@ def _rescan(problem: Problem, cand, r: FitResult, max_nfev: int) -> FitResult:
                      "coarse-to-fine scan of a rough residual", ok=bool(np.isfinite(best)))
 
 
+#: points of one scan of :func:`_bowl_scan`, and its half-widths in the optimiser's
+#: coordinates (a fraction of the range, or of a decade's natural log for a scale
+#: parameter): the first as wide as :func:`_rescan`'s coarse scan, the second a third of it
+BOWL_POINTS = 13
+BOWL_WIDTHS = (0.3, 0.1)
+
+
+def _bowl(xs, ss):
+    """(a, b, c) of the least-squares parabola s = a x^2 + b x + c through the points when
+    it is a bowl, its curvature a positive by more than two standard errors (from the
+    scatter about it); None when it is not, or the finite points are too few."""
+    xs, ss = np.asarray(xs, float), np.asarray(ss, float)
+    ok = np.isfinite(ss)
+    if ok.sum() < 6:
+        return None
+    q, cov = np.polyfit(xs[ok], ss[ok], 2, cov=True)
+    return q if q[0] > 2.0 * np.sqrt(max(cov[0, 0], 0.0)) else None
+
+
+def _bowl_scan(problem: Problem, cand, r: FitResult) -> FitResult:
+    """On a chaotic problem the judged error is a smooth bowl plus the chaos' own scatter: a
+    0.1 % parameter change re-draws the chatter and moves the error by about ``sse_jitter``,
+    so the finite differences of a gradient fit measure the scatter and the fit stops on the
+    bowl's wall (measured on the friction-on driver-gain case: the fit stopped at a factor of
+    1.304, judged SSE 8.0e4; scanned, the bowl's floor lies at 1.36-1.45, 1.5e4-4.2e4, the
+    truth 1.4).  The principal parameter is scanned around the fit (BOWL_POINTS points over
+    each of BOWL_WIDTHS, the second centred on the first's vertex), a parabola is fitted to
+    the scanned judged errors, and its vertex is taken when the parabola is a bowl (its
+    curvature significant against the scatter about it) whose vertex lies within the scan
+    and below the fit.  Where no bowl shows (a parameter the data leave open) the fit stays
+    as it was.  The value is the mean bowl's, not the luckiest realisation's, and its
+    uncertainty comes from the parabola's curvature with the fit's error variance (the
+    Gauss-Newton one measured the scatter's slope).  The other parameters are held."""
+    p0 = cand.params[0]
+    x = np.array([p.to_unit(r.values[p.name]) for p in cand.params])
+    lo, hi = p0.to_unit(p0.lower), p0.to_unit(p0.upper)
+    stop = problem.grid[problem.train][-1]
+    xs, ss = [x[0]], [r.sse_train]
+
+    def judged(u):
+        xi = x.copy()
+        xi[0] = u
+        r_i, _ = judged_residual(problem, _values(cand, xi), stop, problem.train)
+        return float(np.sum(r_i**2)) if r_i is not None else float("inf")
+
+    centre, first, vertex, evaluations = x[0], None, None, 0
+    for width in BOWL_WIDTHS:
+        half = width if p0.log else width * (hi - lo)
+        for u in np.linspace(max(lo, centre - half), min(hi, centre + half), BOWL_POINTS):
+            xs.append(float(u))
+            ss.append(judged(u))
+            evaluations += 1
+        near = [i for i, u in enumerate(xs) if abs(u - centre) <= half * (1 + 1e-9)]
+        q = _bowl([xs[i] for i in near], [ss[i] for i in near])
+        if q is None:
+            break                           # no bowl within the span: keep what we have
+        v = -q[1] / (2 * q[0])
+        if not centre - half <= v <= centre + half or not lo <= v <= hi:
+            break                           # the floor lies beyond the scan: not resolved
+        first = q if first is None else first
+        vertex, centre, curvature = v, v, q[0]
+    if vertex is None or not np.polyval(first, vertex) < np.polyval(first, x[0]):
+        return r
+    xv = x.copy()
+    xv[0] = vertex
+    values = _values(cand, xv)
+    s_train = judged(vertex)
+    judged_p, full = judged_valid(problem, values)
+    std = dict(r.std)
+    n_train = int(problem.train.sum()) * len(problem.outputs)
+    dof = max(n_train * problem.n_eff_ratio - len(x), 1.0)
+    sd = np.sqrt(max(s_train, 0.0) / dof / curvature)
+    std[p0.name] = float(p0.from_unit(vertex) * sd) if p0.log else float(sd * p0.scale)
+    return FitResult(r.key, values, s_train, sse(judged_p, full, problem.valid),
+                     nrmse_by_channel(problem, full, problem.valid), std,
+                     r.nfev + evaluations + 1, "vertex of the judged error's bowl through "
+                     "the chaos", ok=bool(np.isfinite(s_train)))
+
+
 def fit_within_limits(problem: Problem, cand, x0=None, max_nfev: int = 30) -> FitResult:
     """:func:`fit`, repeated with a bound moved out (up to WIDENINGS times, never past the
     parameter's physical limit) wherever the fit ended on it: a range set from the problem's
@@ -452,6 +531,8 @@ def fit_within_limits(problem: Problem, cand, x0=None, max_nfev: int = 30) -> Fi
     r = fit(problem, cand, x0, max_nfev)
     if getattr(cand, "rough", False) and r.ok:
         r = _rescan(problem, cand, r, max_nfev)
+    if is_chaotic(problem) and r.ok:
+        r = _bowl_scan(problem, cand, r)
     for _ in range(WIDENINGS):
         if not r.ok:
             break
@@ -466,6 +547,8 @@ def fit_within_limits(problem: Problem, cand, x0=None, max_nfev: int = 30) -> Fi
         cand = replace(cand, params=params)
         x = np.array([p.to_unit(np.clip(r.values[p.name], p.lower, p.upper)) for p in params])
         wider = fit(problem, cand, x, max_nfev)
+        if is_chaotic(problem) and wider.ok:
+            wider = _bowl_scan(problem, cand, wider)
         if not (wider.ok and wider.sse_train <= r.sse_train):
             r.ranges = {p.name: (p.lower, p.upper) for p in params}
             break

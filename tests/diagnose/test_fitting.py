@@ -1,0 +1,66 @@
+"""The fit through a chaotic model's judged error: a smooth bowl plus a scatter that any
+parameter change re-draws (the chatter's phase).  A gradient fit stops on the bowl's wall;
+the bowl scan must find its floor within the estimation error of a parabola fitted to the
+scattered points (closed form), and must not invent a floor where there is no bowl."""
+import numpy as np
+
+from hydromech.diagnose import fitting
+from hydromech.diagnose.candidates import FitParam, FitSpec
+
+N = 200
+TRUTH = np.log(1.75)                 # the bowl's floor, ln of the parameter
+SCATTER = 1.65e4                     # the judged error's spread over realisations
+FLOOR = 1.0e5
+
+
+def chaotic_problem():
+    every = np.ones(2 * N, bool)
+    train = np.r_[np.ones(N, bool), np.zeros(N, bool)]
+    return fitting.Problem("unused.fmu", ["y"], np.arange(2 * N) * 1e-3, np.zeros((2 * N, 1)),
+                           np.ones(1), train, ~train & every, sigma=np.ones(1))
+
+
+def judged_error(u, curvature, seed=3):
+    """Bowl plus scatter: a new draw for every parameter value, a fixed seed."""
+    z = np.random.default_rng([seed, int(round(u * 1e12)) % 2**32]).standard_normal()
+    return FLOOR + curvature * (u - TRUTH) ** 2 + SCATTER * z
+
+
+def install(monkeypatch, curvature):
+    def simulate(problem, values, stop=None, rtol=None):
+        s = judged_error(np.log(values["valve.K_v"]), curvature)
+        return np.full((2 * N, 1), np.sqrt(max(s, 0.0) / N))   # sum of squares s per half
+    monkeypatch.setattr(fitting, "simulate", simulate)
+
+
+def stuck_fit(problem, spec, k_v):
+    s = fitting.sse(problem, fitting.simulate(problem, {"valve.K_v": k_v}), problem.train)
+    return fitting.FitResult(spec.key, {"valve.K_v": k_v}, s, s, {}, {"valve.K_v": 1e-3})
+
+
+SPEC = FitSpec("gain:valve", [FitParam("valve.K_v", 0.0625, 25.0, 1.25)], {}, {})
+
+
+def test_the_bowl_scan_finds_the_floor_a_gradient_fit_stopped_short_of(monkeypatch):
+    curvature = 1.2e7               # measured on the friction-on gain case: ~6e4 over 0.07
+    install(monkeypatch, curvature)
+    problem = chaotic_problem()
+    start = np.log(1.63)            # where the gradient fit stopped (factor 1.304 of 1.25)
+    r = fitting._bowl_scan(problem, SPEC, stuck_fit(problem, SPEC, 1.63))
+    got = np.log(r.values["valve.K_v"])
+    # the vertex of a least-squares parabola through 13 points over +-h, each scattered by
+    # SCATTER: its slope's standard error over 2 a
+    h = fitting.BOWL_WIDTHS[1]
+    u = np.linspace(-h, h, fitting.BOWL_POINTS)
+    vertex_sd = SCATTER / np.sqrt(np.sum(u**2)) / (2 * curvature)
+    assert abs(got - TRUTH) < 4 * vertex_sd < 0.5 * abs(start - TRUTH)
+    # its uncertainty is the bowl's, not the scatter's slope: about the vertex's spread
+    sd = r.std["valve.K_v"] / r.values["valve.K_v"]
+    assert 0.2 * vertex_sd < sd < 20 * vertex_sd
+
+
+def test_without_a_bowl_the_fit_stays_where_it_was(monkeypatch):
+    install(monkeypatch, 0.0)       # a parameter the data leave open: scatter only
+    problem = chaotic_problem()
+    r0 = stuck_fit(problem, SPEC, 1.63)
+    assert fitting._bowl_scan(problem, SPEC, r0) is r0
