@@ -728,10 +728,11 @@ def _accept(session, setup, model: _Model, c: Candidate, r: fitting.FitResult, v
     spec = replace(spec, params=[replace(p, lower=r.ranges.get(p.name, (p.lower, p.upper))[0],
                                          upper=r.ranges.get(p.name, (p.lower, p.upper))[1])
                                  for p in spec.params])
-    # (not on a chaotic model: there the gradient sees the chaos' scatter, and taking a
-    # lower judged error would take a luckier realisation, off the bowl's vertex)
+    # (not a fit made through a chaotic model's scatter: there the fit is the bowl's vertex,
+    # a gradient sees the scatter, and a lower judged error is a luckier realisation)
     polished = (session.pool.map(fitting.worker_polish, [(pc, spec, x_best)],
-                                 fitting.crashed_fit)[0] if not fitting.is_chaotic(pc) else None)
+                                 fitting.crashed_fit)[0]
+                if not fitting.is_chaotic(problem_c) else None)
     if polished is not None and polished.ok and polished.sse_valid < sse_r:
         log.append(f"  polished {c.key}: judged SSE {sse_r:.4g} -> {polished.sse_valid:.4g}")
         polished.ranges, polished.at_bound = r.ranges, [
