@@ -30,13 +30,20 @@ RIVALS = {
 }
 
 
+#: rounds offered: two, so that a half-found effect can be completed; one for play, whose
+#: second round (a refit of the gap through the chaos the play brings) is half the case's
+#: time and was judged within the chaos' own change in benchmarks/diagnose_cases.py
+ROUNDS = {"play": 1}
+
+
 def diagnose_case(effect, tmp_path):
     kind, _, _, _, rig = proof_truth(effect)
     rec = make_recording(effect, tmp_path / f"{effect}.csv", kind=kind, T=8.0, friction=False,
                          **rig)
     model = build_rig("updated", friction=False, **rig)
     return hydromech.diagnose(model, rec, inputs=["reference"], outputs=CHANNELS,
-                              candidates=RIVALS[effect], max_effects=2, workdir=tmp_path / "w",
+                              candidates=RIVALS[effect], max_effects=ROUNDS.get(effect, 2),
+                              workdir=tmp_path / "w",
                               progress=False)
 
 

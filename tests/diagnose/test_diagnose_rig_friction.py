@@ -19,6 +19,9 @@ CASES = {
     # friction in parallel with the rig's own, stronger pushing out: the added friction and
     # the refit of the rig's friction compete (the full library: benchmarks/diagnose_cases.py)
     "friction_asymmetric": (["friction_asymmetric"], 4.0),
+    # a gain through the chatter: the gradient fit stops on the wall of the judged error's
+    # bowl (8 s: 1.304 of 1.4); the bowl's vertex is the answer
+    "gain": (["gain", "dead_time"], 4.0),
 }
 
 
