@@ -785,8 +785,9 @@ def _round(session, setup, ctx, model: _Model, allowed, tried, k, progress, log)
     sse_cur = model.sse(setup.valid)
     rejected = [_effect(cc, rr, k, "") for rr, cc in choice.ranked]
     if choice.ranked:
-        log.append("  judged SSE: " + ", ".join(f"{c.key} {r.sse_valid:.4g}"
-                                                 for r, c in choice.ranked)
+        log.append("  judged SSE: " + ", ".join(
+            f"{c.key} {r.sse_valid:.4g}" + (" (bowl vertex)" if r.message == fitting.BOWL_MESSAGE
+                                            else "") for r, c in choice.ranked)
                    + f" (screened {len(cands)})")
     if choice.winner is None:
         for e in rejected:

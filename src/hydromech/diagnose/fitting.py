@@ -449,6 +449,8 @@ def _rescan(problem: Problem, cand, r: FitResult, max_nfev: int) -> FitResult:
 #: parameter): the first as wide as :func:`_rescan`'s coarse scan, the second a third of it
 BOWL_POINTS = 13
 BOWL_WIDTHS = (0.3, 0.1)
+#: the message of a FitResult whose principal parameter is a bowl's vertex
+BOWL_MESSAGE = "vertex of the judged error's bowl through the chaos"
 
 
 def _bowl(xs, ss):
@@ -519,8 +521,7 @@ def _bowl_scan(problem: Problem, cand, r: FitResult) -> FitResult:
     std[p0.name] = float(p0.from_unit(vertex) * sd) if p0.log else float(sd * p0.scale)
     return FitResult(r.key, values, s_train, sse(judged_p, full, problem.valid),
                      nrmse_by_channel(problem, full, problem.valid), std,
-                     r.nfev + evaluations + 1, "vertex of the judged error's bowl through "
-                     "the chaos", ok=bool(np.isfinite(s_train)))
+                     r.nfev + evaluations + 1, BOWL_MESSAGE, ok=bool(np.isfinite(s_train)))
 
 
 def fit_within_limits(problem: Problem, cand, x0=None, max_nfev: int = 30) -> FitResult:
