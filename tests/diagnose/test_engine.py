@@ -240,10 +240,10 @@ def test_the_chaos_range_is_where_the_judged_error_stays_within_the_chaos_bar(mo
     fit as well as the best one scanned: a judged error parabolic in ln(x), SSE = S0 +
     A ln(x / x_best)^2, stays within the bar b = CHAOS_Z sqrt(2) jitter of the best scanned
     value x_s for ln(x / x_best)^2 <= ln(x_s / x_best)^2 + b / A.  Between the last
-    scanned value within the bar and the first beyond it the edge is interpolated: a chord
-    of the convex error crosses the bar inside the true edge, so the reported edge lies
-    between that scanned value and the closed-form edge.  A falling translation swaps the
-    sides; a model without chaos gets none."""
+    scanned value within the bar and the first beyond it the edge is interpolated on the
+    parabola through three scanned values, exact for this error: the reported edges are the
+    closed-form ones.  A falling translation swaps the sides; a model without chaos gets
+    none."""
     from types import SimpleNamespace
     from hydromech.diagnose import engine, fitting
     from hydromech.diagnose.candidates import Candidate, FitParam
@@ -264,9 +264,8 @@ def test_the_chaos_range_is_where_the_judged_error_stays_within_the_chaos_bar(mo
     assert 3 <= len(inside) < len(grid)        # the bar closes the range on both sides
     edges = x_best * np.exp(-half), x_best * np.exp(half)
     low, high = out["a"]["low"], out["a"]["high"]
-    assert edges[0] < low < min(inside) and max(inside) < high < edges[1]
-    # the chord's crossing is closer to the true edge than to the scanned value
-    assert low - edges[0] < min(inside) - low and edges[1] - high < high - max(inside)
+    assert (low, high) == pytest.approx(edges, rel=1e-9)
+    assert low < min(inside) and max(inside) < high
     assert out["a"]["best_scanned"] == pytest.approx(x_s)
     assert not out["a"]["low_open"] and not out["a"]["high_open"]
     assert out["inverse"]["low"] == pytest.approx(1 / high)

@@ -924,13 +924,25 @@ def _chaos_range(setup: _Setup, new: _Model, c: Candidate, r: fitting.FitResult,
 
     def edge(inside, outside):
         # where the judged error crosses the bar between a scanned value within it and the
-        # next one beyond (log-linear, as the grid is geometric): a range narrower than the
-        # scan's step is not reported as one point
+        # next one beyond: on the parabola (in ln x: the grid is geometric) through these two
+        # and the next value further in, else on the chord.  A bowl is steep next to its
+        # floor on this grid, so a chord would put the edge next to the scanned value and
+        # report a range far narrower than the bowl's
         if outside is None:
             return grid[inside]
-        a, b = sses[grid[inside]], sses[grid[outside]]
-        t = (bar - a) / (b - a) if b > a else 0.0
-        return grid[inside] * (grid[outside] / grid[inside]) ** float(np.clip(t, 0.0, 1.0))
+        further = inside + (inside - outside)
+        u_in, u_out = np.log(grid[inside]), np.log(grid[outside])
+        s_in, s_out = sses[grid[inside]], sses[grid[outside]]
+        if 0 <= further < len(grid):
+            u3 = np.log(grid[further])
+            q = np.polyfit([u_out, u_in, u3], [s_out, s_in, sses[grid[further]]], 2)
+            roots = np.roots(q - np.array([0.0, 0.0, bar]))
+            ok = [float(u.real) for u in roots if abs(u.imag) < 1e-12
+                  and min(u_in, u_out) <= u.real <= max(u_in, u_out)]
+            if ok:
+                return float(np.exp(min(ok, key=lambda u: abs(u - u_in))))
+        t = (bar - s_in) / (s_out - s_in) if s_out > s_in else 0.0
+        return float(np.exp(u_in + float(np.clip(t, 0.0, 1.0)) * (u_out - u_in)))
     x_lo = edge(lo, lo - 1 if lo > 0 else None)
     x_hi = edge(hi, hi + 1 if hi < len(grid) - 1 else None)
 
