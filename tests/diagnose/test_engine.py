@@ -279,3 +279,21 @@ def test_the_chaos_range_is_where_the_judged_error_stays_within_the_chaos_bar(mo
     # without chaos the Gauss-Newton uncertainty is the answer
     calm = SimpleNamespace(comp=SimpleNamespace(sse_jitter=0.0), problem=None)
     assert engine._chaos_range(setup, calm, c, r, []) == {}
+
+
+def test_a_fitted_value_of_a_sub_components_parameter_is_baked_into_that_parameter():
+    """A composite's parameters carry full names with two dots (cyl.chamber.E): the fitted
+    value lands in that parameter of the copy and nowhere else, the original keeps its own,
+    and a value naming no parameter is refused, never dropped."""
+    from hydromech import System
+    from hydromech.components.hydraulic import SingleActingCylinder
+    from hydromech.core.errors import ModelError
+    from hydromech.diagnose import engine
+    s = System("ram")
+    s.add(SingleActingCylinder("cyl"))
+    E0 = s["cyl.chamber"].params["E"].value
+    baked = engine._bake(s, {"cyl.chamber.E": 0.5 * E0})
+    assert baked["cyl.chamber"].params["E"].value == pytest.approx(0.5 * E0)
+    assert s["cyl.chamber"].params["E"].value == E0
+    with pytest.raises(ModelError, match="cyl.chamber.no_such"):
+        engine._bake(s, {"cyl.chamber.no_such": 1.0})

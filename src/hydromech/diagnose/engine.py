@@ -1125,14 +1125,18 @@ def _effect(c: Candidate, r: fitting.FitResult, round_: int = 0, reason: str = "
 
 
 def _bake(system: System, values: dict) -> System:
-    """Copy of ``system`` with fitted parameter values as its defaults."""
+    """Copy of ``system`` with fitted parameter values as its defaults.  A name is split at
+    its last dot (a sub-component's parameter: ``cyl.chamber.E``); a value that names no
+    parameter of the model is a candidate's defect and raises, never a value dropped."""
     s = system.copy()
     for full, v in values.items():
-        comp, _, p = full.partition(".")
-        if comp in s.components and p in s[comp].params:
-            info = s[comp].params[p]
-            info.value = float(np.clip(v, info.min if info.min is not None else -np.inf,
-                                       info.max if info.max is not None else np.inf))
+        comp, _, p = full.rpartition(".")
+        if comp not in s.components or p not in s[comp].params:
+            raise ModelError(f"diagnose: the fitted value {full} = {v:g} names no parameter "
+                             f"of model '{system.name}'")
+        info = s[comp].params[p]
+        info.value = float(np.clip(v, info.min if info.min is not None else -np.inf,
+                                   info.max if info.max is not None else np.inf))
     return s
 
 
