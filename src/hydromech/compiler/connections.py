@@ -82,6 +82,8 @@ def flatten(system, check_units: bool = True) -> FlatModel:
             variables[info.symbol] = info
         for info in comp.params.values():
             params[info.symbol] = info
+        for info in comp.bindings.values():     # bound to a composite's: its value, checked
+            info.check_bound()                  # against the sub-component's declaration
     for port in system.inputs.values():
         info = port.vars["v"]
         variables[info.symbol] = info

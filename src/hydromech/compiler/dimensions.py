@@ -370,6 +370,7 @@ def check_component(comp) -> None:
     from .connections import _as_residual, structural_equalities
     variables = {v.symbol: v for v in comp.all_vars()}
     params = {p.symbol: p for p in comp.params.values()}
+    params.update({p.bound_to.symbol: p.bound_to for p in comp.bindings.values()})
     walker = DimensionWalker(dimensions_of(variables, params))
     origin = f"component '{comp.name}' ({type(comp).__name__})"
     with structural_equalities():

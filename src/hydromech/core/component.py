@@ -10,6 +10,7 @@ from __future__ import annotations
 import contextvars
 import fnmatch
 import inspect
+import math
 import re
 import types
 import warnings
@@ -26,6 +27,9 @@ _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 #: component built inside it is named <prefix><name> from birth, since its symbols are named
 #: when it is built and renaming them afterwards would mean rewriting every expression it holds
 _PREFIX = contextvars.ContextVar("hydromech_component_prefix", default="")
+#: the composites whose setup() is running, outermost first: a sub-component's parameter
+#: may be bound to a parameter of any of them (see Component, Hierarchy)
+_ENCLOSING = contextvars.ContextVar("hydromech_enclosing_composites", default=())
 #: the fluid a System gives a composite's hydraulic sub-components while it rebuilds the
 #: composite (System.add with a fluid): taken by every component built with fluid=None
 _FLUID = contextvars.ContextVar("hydromech_default_fluid", default=None)
@@ -55,8 +59,19 @@ class Component:
     the full name ("cyl.chamber"), ``local_name`` the identifier it was given ("chamber"),
     and its symbols are named after the full name ("cyl.chamber.p").  System.add flattens
     such a composite into its components and connections (see System.add).  Values go down
-    as numbers: an Option of the composite passed to the sub-component's constructor; the
-    sub-component's parameter is the FMU parameter.
+    in two ways.  As numbers: an Option of the composite (or a literal) passed to the
+    sub-component's constructor; the sub-component's parameter is then the FMU parameter
+    (``cyl.chamber.V``).  Or bound, as a Modelica modifier ``Volume chamber(V = V_0)``: one
+    of the enclosing composite's own Param symbols passed as the value
+    (``Volume("chamber", V=self.V_0)``).  The sub-component's equations then use the
+    composite's symbol and it gets no FMU parameter of its own for it: the FMU, start values,
+    the diagnosis' candidates and studies see only ``cyl.V_0``.  Its declaration (unit, min,
+    max) is kept in ``bindings`` (a ParamInfo whose ``bound_to`` is the composite's): the
+    units must agree, and the composite's value is checked against the declared range when
+    the sub-component is built and again when a System is flattened (the error names both).
+    Only a parameter itself can be bound (of the composite whose setup() runs, or of one
+    enclosing it), not an expression of parameters; nor a parameter declared
+    ``tunable=False`` (its value is used when the component is built).
     """
 
     # the hierarchy's defaults, read-only, for a component unpickled from before it existed
@@ -122,7 +137,11 @@ class Component:
         #: connections between the ports of the sub-components and its own (connect)
         self.inner_connections: list[tuple[Connector, Connector]] = []
         self.vars: dict[str, VarInfo] = {}
+        #: its own parameters {name: ParamInfo}: the FMU parameters it adds to a model
         self.params: dict[str, ParamInfo] = {}
+        #: its parameters bound to a parameter of an enclosing composite {name: ParamInfo
+        #: with bound_to}; not FMU parameters (see the class docstring, Hierarchy)
+        self.bindings: dict[str, ParamInfo] = {}
         pos = cls.positional_args
         if len(args) > len(pos):
             raise ModelError(f"{cls.__name__} '{self.name}': takes {len(pos)} positional "
@@ -178,23 +197,63 @@ class Component:
                              tunable=decl.tunable)
             value = kwargs.get(pname, decl.default)
             if isinstance(value, sp.Basic) and not value.is_number:
-                raise ModelError(f"{cls.__name__} '{self.name}': parameter {pname} = {value}: "
-                                 "a parameter takes a number.  A composite passes values to "
-                                 "its sub-components as numbers: declare them as Options of "
-                                 "the composite (its Params are FMU parameters of its own "
-                                 "equations and cannot be bound to a sub-component's)")
+                info.bound_to = self._binding_target(pname, decl, value)
+                info.check_bound()
+                info.value = info.bound_to.value
+                self.bindings[pname] = info
+                setattr(self, pname, info.bound_to.symbol)
+                continue
             info.check(value)
             info.value = float(value)
             self.params[pname] = info
             setattr(self, pname, info.symbol)
         # components built inside setup() are this one's sub-components: named under it
         token = _PREFIX.set(self.name + ".")
+        outer = _ENCLOSING.set(_ENCLOSING.get() + (self,))
         try:
             self.setup()
         finally:
+            _ENCLOSING.reset(outer)
             _PREFIX.reset(token)
         self._mark_given_starts(options, given_options)
         self.check_parameters()
+
+    def _binding_target(self, pname: str, decl: Param, value) -> ParamInfo:
+        """The ParamInfo of the enclosing composite's parameter whose symbol ``value`` is
+        (the composite whose setup() runs, or one enclosing it); ModelError, naming this
+        component, the parameter and what it may take, for anything else."""
+        where = f"{type(self).__name__} '{self.name}': parameter {pname} = {value}"
+        enclosing = _ENCLOSING.get()
+        own = [(c, info) for c in reversed(enclosing) for info in c.params.values()]
+        allowed = "; ".join(f"{c.name}: {', '.join(c.params) or 'none'}"
+                            for c in reversed(enclosing))
+        what = (f"a number, or one parameter of an enclosing composite, bound as it is "
+                f"(self.<name> in its setup(); {allowed})" if enclosing else
+                "a number (it is built outside any composite's setup(), so there is no "
+                "composite parameter to bind it to)")
+        if not isinstance(value, sp.Symbol):
+            raise ModelError(f"{where}: a parameter takes {what}; an expression of "
+                             "parameters cannot be bound: declare a parameter of the "
+                             "composite for the value itself, or pass a number")
+        target = next((info for c, info in own if info.symbol == value), None)
+        if target is None:
+            raise ModelError(f"{where}: {value} is not a parameter of an enclosing "
+                             f"composite; a parameter takes {what}")
+        if not decl.tunable:
+            raise ModelError(f"{where}: {pname} is declared tunable=False (its value is "
+                             "used when the component is built), so it cannot be bound; "
+                             "pass it a number")
+        from ..fmu_export.units import same_dimension, si_factor
+        try:
+            mine, theirs = si_factor(decl.unit, pname), si_factor(target.unit, target.name)
+            agree = same_dimension(mine, theirs) and math.isclose(mine.factor, theirs.factor)
+        except ValueError:
+            agree = decl.unit == target.unit
+        if not agree:
+            raise ModelError(f"{where}: {pname} is in [{decl.unit or '1'}], {target.name} "
+                             f"in [{target.unit or '1'}]; a bound parameter must have the "
+                             "unit of the one it is bound to")
+        return target
 
     def _mark_given_starts(self, options, given_options) -> None:
         """Mark the start values that options given by keyword set (Option.start_of)."""

@@ -95,6 +95,13 @@ class ParamInfo:
     fit: tuple[float, float] | str | None = None
     #: whether the FMU may let it change during a simulation (see Param.tunable)
     tunable: bool = True
+    #: the parameter of an enclosing composite this one is bound to (a Modelica modifier
+    #: ``Volume chamber(V = V_0)``; see Component, Hierarchy), None for an FMU parameter of
+    #: its own.  A bound ParamInfo is the sub-component's declaration (its ``symbol`` the
+    #: name it would have had, for messages; its unit, min and max), kept in the component's
+    #: ``bindings``, not in ``params``: the equations use the target's symbol, the value is
+    #: the target's (:meth:`check_bound` checks it against this declaration's range)
+    bound_to: "ParamInfo | None" = None
 
     @property
     def name(self) -> str:
@@ -104,6 +111,22 @@ class ParamInfo:
         """Raise ModelError unless ``value`` is finite and inside the valid range."""
         check_range(self.owner, self.name.split(".")[-1], value, self.unit, self.min, self.max,
                     self.min_inclusive, self.max_inclusive)
+
+    def check_bound(self) -> None:
+        """For a bound parameter: raise ModelError, naming this parameter and the one it is
+        bound to, unless the target's current value [in this unit] is inside this
+        declaration's range (the target's own range is the target's check)."""
+        t = self.bound_to
+        where = (f"component '{self.owner}': parameter {self.name.split('.')[-1]}, bound to "
+                 f"{t.name} (a parameter of '{t.owner}')")
+        try:
+            value = float(t.value)
+        except (TypeError, ValueError):
+            raise ModelError(f"{where} = {t.value!r} is not a number") from None
+        if not math.isfinite(value):
+            raise ModelError(f"{where} = {value} must be finite")
+        check_bounds(where, value, self.unit, self.min, self.max, self.min_inclusive,
+                     self.max_inclusive)
 
 
 def check_range(owner, name, value, unit, lo, hi, lo_incl=True, hi_incl=True) -> None:
