@@ -32,6 +32,9 @@ def test_the_extending_snippets_run_and_do_what_they_say(capsys):
         # the composite: its parts' states under their full names
         assert out[2] == "load.s, load.v, ram.chamber.p", out[2]
         assert ns["rig"]["ram.chamber"].params["V"].value == 2e-4
+        # the piston's area bound to the composite's: one FMU parameter, ram.A
+        params = {str(p) for p in ns["rig"].compile().params}
+        assert "ram.A" in params and "ram.piston.A" not in params
         # the component's law, against the closed form f = c (s_b - s_a - l_0) + F_0
         for preloaded, F_0 in ((True, 3.0), (False, 0.0)):
             k = ns["PreloadedSpring"]("k2", c=200.0, F_0=3.0, l_0=0.05, preloaded=preloaded)

@@ -189,6 +189,182 @@ def test_the_composite_simulates_as_the_flat_model(tmp_path):
     assert np.max(np.abs(r1["x"])) > 1e-3                   # and the rod moved
 
 
+# ---- parameter binding: a sub-component's parameter bound to the composite's ----------------
+class BoundCylinder(Component):
+    """A SingleActingCylinder whose chamber volume is a parameter of the composite: the
+    chamber's V bound to V_0 (Modelica: ``Volume chamber(V = V_0)``)."""
+    V_0 = Param(V, "m3", "chamber volume (bound to chamber.V)", min=0.0,
+                min_inclusive=False, fit=(0.3, 3.0))
+
+    def setup(self):
+        chamber = self.add(Volume("chamber", V=self.V_0, E=E))
+        piston = self.add(Piston("piston", A=A))
+        vent = self.add(Tank("vent"))
+        self.connect(chamber.port, piston.port_A)
+        self.connect(piston.port_B, vent.port)
+        self.expose("port", chamber.port)
+        self.expose("flange", piston.flange)
+
+
+def _bound_cylinder_on_a_mass(hierarchical: bool, R=1e10) -> System:
+    """As _cylinder_on_a_mass, the cylinder a BoundCylinder; the flat version's chamber
+    volume is the Volume's own parameter cyl_chamber.V."""
+    s = System("bound")
+    src = s.add(PressureSource("supply", p=1e6))
+    feed = s.add(LaminarResistance("feed", R=R))
+    m = s.add(tr.Mass("m", m=M))
+    s.connect(src.port, feed.port_a)
+    if hierarchical:
+        cyl = s.add(BoundCylinder("cyl"))
+        s.connect(feed.port_b, cyl.port)
+        s.connect(cyl.flange, m.flange)
+    else:
+        chamber = s.add(Volume("cyl_chamber", V=V, E=E))
+        piston = s.add(Piston("cyl_piston", A=A))
+        vent = s.add(Tank("cyl_vent"))
+        s.connect(chamber.port, piston.port_A)
+        s.connect(piston.port_B, vent.port)
+        s.connect(feed.port_b, chamber.port)
+        s.connect(piston.flange, m.flange)
+    s.add_output("x", m.s, "m")
+    return s
+
+
+def test_a_bound_parameter_is_the_composites_in_the_equations():
+    cyl = BoundCylinder("cyl")
+    chamber = cyl.children["chamber"]
+    assert chamber.V is cyl.V_0                       # the equations use the composite's
+    assert "V" not in chamber.params and set(chamber.params) == {"E"}
+    b = chamber.bindings["V"]
+    assert b.bound_to is cyl.params["V_0"] and b.unit == "m3" and b.min == 0.0
+    model = _bound_cylinder_on_a_mass(True).compile()
+    names = {str(p) for p in model.params}
+    assert "cyl.V_0" in names and "cyl.chamber.V" not in names
+
+
+def test_the_bound_composite_compiles_and_exports_as_the_flat_model(tmp_path):
+    """The same C as the flat model with the Volume's own V, only the names differ; the
+    FMU has the one parameter cyl.V_0, and the runs are bit-identical."""
+    rename = lambda text: text.replace("cyl.V_0", "cyl_chamber.V").replace("cyl.", "cyl_")
+    hier = str(_bound_cylinder_on_a_mass(True).compile())
+    flat = str(_bound_cylinder_on_a_mass(False).compile())
+    assert rename(hier) == flat
+    paths = {}
+    for h in (True, False):
+        (tmp_path / str(h)).mkdir()
+        paths[h] = _bound_cylinder_on_a_mass(h).export_fmu(tmp_path / str(h) / "bound.fmu")
+    with zipfile.ZipFile(paths[True]) as z1, zipfile.ZipFile(paths[False]) as z2:
+        c1, c2 = (z.read("sources/model.c").decode() for z in (z1, z2))
+        xml = z1.read("modelDescription.xml").decode()
+    guid = re.compile(r"\{[0-9a-f-]{36}\}")
+    assert guid.sub("", rename(c1)) == guid.sub("", c2)
+    assert 'name="cyl.V_0"' in xml and "cyl.chamber.V\"" not in xml
+    kw = dict(stop_time=0.5, output_interval=1e-3, output=["x"])
+    r1, r2 = (hydromech.simulate(paths[h], **kw) for h in (True, False))
+    assert np.array_equal(r1["x"], r2["x"])
+    assert np.max(np.abs(r1["x"])) > 1e-3
+
+
+def test_the_composites_parameter_sets_the_oil_column_frequency(tmp_path):
+    """cyl.V_0 changed at simulation time: the mass oscillates on the oil column with
+    period 2 pi / sqrt(E A^2 / (V m)), so four times the volume doubles the period (the
+    supply at 0, the chamber started at p0, the feed all but closed, as in the station)."""
+    path = _bound_cylinder_on_a_mass(True, R=1e15).export_fmu(tmp_path / "bound.fmu")
+    p0 = 5e4
+    periods = {}
+    for vol in (V, 4 * V):
+        r = hydromech.simulate(path, stop_time=1.0, output_interval=1e-4, output=["x"],
+                               start_values={"supply.p": 0.0, "cyl.chamber.p": p0,
+                                             "cyl.V_0": vol})
+        periods[vol] = _period(r)
+        k = A**2 * E / vol
+        assert periods[vol] == pytest.approx(2 * math.pi * math.sqrt(M / k), rel=1e-2)
+        assert r["x"].max() == pytest.approx(2 * p0 * A / k, rel=1e-2)
+    assert periods[4 * V] / periods[V] == pytest.approx(2.0, rel=1e-2)
+    with pytest.raises(hydromech.SimulationError, match=r"could not be set: cyl.chamber.V"):
+        hydromech.simulate(path, stop_time=0.01, start_values={"cyl.chamber.V": 2 * V})
+
+
+class _Checked(Component):
+    """A part whose check_parameters() reads two of its values when it is built."""
+    lo = Param(0.0, "m", "lower")
+    hi = Param(1.0, "m", "upper")
+
+    def check_parameters(self):
+        if self.params["lo"].value >= self.params["hi"].value:
+            raise ModelError("lo must be below hi")
+
+
+class _BindsChecked(Component):
+    top = Param(2.0, "m", "upper of the part")
+
+    def setup(self):
+        self.add(_Checked("part", hi=self.top))
+
+
+def test_a_part_checking_a_bound_value_when_built_says_so():
+    with pytest.raises(ModelError, match=r"_Checked 'bc.part': parameter hi is bound to "
+                                         r"bc.top, but its check_parameters\(\) reads its "
+                                         r"value when it is built; pass hi a number"):
+        _BindsChecked("bc")
+
+
+def test_the_bound_value_is_checked_when_the_system_is_built():
+    """The composite's V_0 changed after building (as a fit's bake does) to 0: the
+    composite's own range says > 0, the chamber's too; a composite without a range of its
+    own is checked against the chamber's declaration at compile, the error naming both."""
+    class Loose(BoundCylinder):
+        V_0 = Param(V, "m3", "chamber volume, no range of its own")
+
+    s = System("loose")
+    cyl = s.add(Loose("cyl"))
+    s.compile()
+    cyl.params["V_0"].value = 0.0
+    with pytest.raises(ModelError, match=r"component 'cyl.chamber': parameter V, bound to "
+                                         r"cyl.V_0 \(a parameter of 'cyl'\) = 0 m3 must be > 0"):
+        s.compile()
+
+
+def test_diagnosis_candidates_see_the_composites_parameter_only():
+    from hydromech.diagnose.candidates import Context, candidates_for
+    s = _bound_cylinder_on_a_mass(True)
+    ctx = Context(outputs=["x"], inputs=[], scale={"x": 1e-3}, units={"x": "m"},
+                  duration=1.0, dt=1e-3)
+    keys = {c.key for c in candidates_for(s, ctx)}
+    assert "parameter:cyl.V_0" in keys and "parameter:cyl.chamber.V" not in keys
+    assert "parameter:cyl.chamber.E" in keys
+
+
+class _Outer(Component):
+    """Three levels: the outer's V_0 bound in the middle one's setup, which binds its own
+    parameter (itself bound to the outer's) again: the chain ends at the outer's."""
+    V_0 = Param(2e-4, "m3", "volume of the innermost chamber", min=0.0, min_inclusive=False)
+
+    def setup(self):
+        self.add(_Middle("mid", V_m=self.V_0))
+
+
+class _Middle(Component):
+    V_m = Param(1e-4, "m3", "volume passed on", min=0.0, min_inclusive=False)
+
+    def setup(self):
+        self.add(Volume("chamber", V=self.V_m))
+
+
+def test_a_binding_passes_through_the_levels_and_survives_copy_and_pickle():
+    s = System("three")
+    outer = s.add(_Outer("o"))
+    mid, chamber = outer.children["mid"], outer.children["mid"].children["chamber"]
+    assert mid.V_m is outer.V_0 and chamber.V is outer.V_0
+    assert chamber.bindings["V"].bound_to is outer.params["V_0"]
+    assert {str(p) for p in s.compile().params} == {"o.V_0", "o.mid.chamber.E"}
+    for c in (s.copy("copied"), pickle.loads(pickle.dumps(s))):
+        o, ch = c["o"], c["o.mid.chamber"]
+        assert ch.bindings["V"].bound_to is o.params["V_0"]   # the copy's own target
+        o.params["V_0"].value = 3e-4
+    assert outer.params["V_0"].value == 2e-4
+
+
 # ---- System.copy, editing, fluid ---------------------------------------------------------------
 def test_copy_is_independent_and_keeps_the_tree():
     s, _ = station_system()
@@ -288,10 +464,43 @@ class _Steal(Component):
 
 
 class _Symbolic(Component):
-    V_total = Param(1e-4, "m3", "a parameter of the composite")
+    """Binds an expression of its parameters: refused (only a parameter itself binds)."""
+    A_p = Param(5e-4, "m2", "a parameter of the composite")
+    S = Param(0.2, "m", "another")
 
     def setup(self):
-        self.add(Volume("v", V=self.V_total))
+        self.add(Volume("v", V=self.A_p * self.S))
+
+
+class _Stranger(Component):
+    """Passes a parameter of a component outside it: refused."""
+    V_own = Param(1e-4, "m3", "a parameter of the composite")
+
+    def setup(self):
+        self.add(Volume("v", V=_OUTSIDE.m))
+
+
+class _WrongUnit(Component):
+    V_0 = Param(1e-4, "m3", "chamber volume")
+
+    def setup(self):
+        self.add(Volume("v", E=self.V_0))
+
+
+class _NegativeVolume(Component):
+    """A parameter of its own without a range, bound to the Volume's V (> 0)."""
+    V_0 = Param(-1e-4, "m3", "chamber volume, no range of its own")
+
+    def setup(self):
+        self.add(Volume("v", V=self.V_0))
+
+
+class _FixedStop(Component):
+    """Binds a tunable=False parameter (a HardStop's position, checked when built)."""
+    lo = Param(-0.1, "m", "lower stop")
+
+    def setup(self):
+        self.add(tr.HardStop("stop", s_min=self.lo))
 
 
 class _Simple(Component):
@@ -311,8 +520,20 @@ _DONOR = _Simple("donor")
     (lambda: _ExposeTwice("ex"), r"_ExposeTwice 'ex': port flange declared twice"),
     (lambda: _Adopt("ad"), r"_Adopt 'ad': 'outside' was built outside its setup\(\)"),
     (lambda: _Steal("st"), r"_Steal 'st': 'donor.m' is already a sub-component of 'donor'"),
-    (lambda: _Symbolic("sy"), r"Volume 'sy.v': parameter V = sy.V_total: a parameter takes "
-                              r"a number.*Options of the composite"),
+    (lambda: _Symbolic("sy"), r"Volume 'sy.v': parameter V = sy.A_p\*sy.S: a parameter takes "
+                              r"a number, or one parameter of an enclosing composite.*"
+                              r"sy: A_p, S\).*an expression of parameters cannot be bound"),
+    (lambda: _Stranger("sr"), r"Volume 'sr.v': parameter V = outside.m: outside.m is not a "
+                              r"parameter of an enclosing composite; a parameter takes a "
+                              r"number, or one parameter.*sr: V_own"),
+    (lambda: Volume("v", V=_OUTSIDE.m), r"Volume 'v': parameter V = outside.m: .*a parameter "
+                                        r"takes a number \(it is built outside any "
+                                        r"composite's setup\(\)"),
+    (lambda: _WrongUnit("wu"), r"Volume 'wu.v': parameter E = wu.V_0: E is in \[Pa\], wu.V_0 "
+                               r"in \[m3\]; a bound parameter must have the unit"),
+    (lambda: _NegativeVolume("nv"), r"component 'nv.v': parameter V, bound to nv.V_0 \(a "
+                                    r"parameter of 'nv'\) = -0.0001 m3 must be > 0"),
+    (lambda: _FixedStop("fs"), r"parameter s_min = fs.lo: s_min is declared tunable=False"),
 ])
 def test_errors_name_the_composite(build, match):
     with pytest.raises(ModelError, match=match):

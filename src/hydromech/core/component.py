@@ -216,7 +216,16 @@ class Component:
             _ENCLOSING.reset(outer)
             _PREFIX.reset(token)
         self._mark_given_starts(options, given_options)
-        self.check_parameters()
+        try:
+            self.check_parameters()
+        except KeyError as exc:     # it reads self.params[k] of a bound k: say so
+            if exc.args and exc.args[0] in self.bindings:
+                k = exc.args[0]
+                raise ModelError(f"{cls.__name__} '{self.name}': parameter {k} is bound to "
+                                 f"{self.bindings[k].bound_to.name}, but its "
+                                 "check_parameters() reads its value when it is built; pass "
+                                 f"{k} a number") from None
+            raise
 
     def _binding_target(self, pname: str, decl: Param, value) -> ParamInfo:
         """The ParamInfo of the enclosing composite's parameter whose symbol ``value`` is
