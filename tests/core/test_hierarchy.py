@@ -335,6 +335,15 @@ def test_diagnosis_candidates_see_the_composites_parameter_only():
     assert "parameter:cyl.chamber.E" in keys
 
 
+def test_a_system_fluid_rebuilds_the_bound_composite_with_its_binding():
+    s = System("fluid", fluid=Fluid.iso_vg46())
+    cyl = s.add(BoundCylinder("cyl"))
+    chamber = s["cyl.chamber"]
+    assert chamber.bindings["V"].bound_to is cyl.params["V_0"] and chamber.V is cyl.V_0
+    assert chamber.params["E"].value == E              # the explicit value still wins
+    assert "cyl.V_0" in {str(p) for p in s.compile().params}
+
+
 class _Outer(Component):
     """Three levels: the outer's V_0 bound in the middle one's setup, which binds its own
     parameter (itself bound to the outer's) again: the chain ends at the outer's."""
