@@ -142,16 +142,17 @@ def test_start_values_by_hierarchical_name_and_the_hydraulic_spring(station_fmu)
 
 
 # ---- the library composite against the same model written flat -----------------------------
-def _cylinder_on_a_mass(hierarchical: bool) -> System:
+def _cylinder_on_a_mass(hierarchical: bool, cylinder=None, R=1e10, name="sac") -> System:
     """The supply feeds the cylinder through a laminar resistance; a mass on the rod.  The
-    flat version names its parts cyl_chamber, ...: the same order as cyl.chamber, ..."""
-    s = System("sac")
+    flat version names its parts cyl_chamber, ...: the same order as cyl.chamber, ...
+    cylinder: builds the composite (default a SingleActingCylinder)."""
+    s = System(name)
     src = s.add(PressureSource("supply", p=1e6))
-    feed = s.add(LaminarResistance("feed", R=1e10))
+    feed = s.add(LaminarResistance("feed", R=R))
     m = s.add(tr.Mass("m", m=M))
     s.connect(src.port, feed.port_a)
     if hierarchical:
-        cyl = s.add(SingleActingCylinder("cyl", A=A, V=V, E=E))
+        cyl = s.add(cylinder() if cylinder else SingleActingCylinder("cyl", A=A, V=V, E=E))
         s.connect(feed.port_b, cyl.port)
         s.connect(cyl.flange, m.flange)
     else:
@@ -209,25 +210,7 @@ class BoundCylinder(Component):
 def _bound_cylinder_on_a_mass(hierarchical: bool, R=1e10) -> System:
     """As _cylinder_on_a_mass, the cylinder a BoundCylinder; the flat version's chamber
     volume is the Volume's own parameter cyl_chamber.V."""
-    s = System("bound")
-    src = s.add(PressureSource("supply", p=1e6))
-    feed = s.add(LaminarResistance("feed", R=R))
-    m = s.add(tr.Mass("m", m=M))
-    s.connect(src.port, feed.port_a)
-    if hierarchical:
-        cyl = s.add(BoundCylinder("cyl"))
-        s.connect(feed.port_b, cyl.port)
-        s.connect(cyl.flange, m.flange)
-    else:
-        chamber = s.add(Volume("cyl_chamber", V=V, E=E))
-        piston = s.add(Piston("cyl_piston", A=A))
-        vent = s.add(Tank("cyl_vent"))
-        s.connect(chamber.port, piston.port_A)
-        s.connect(piston.port_B, vent.port)
-        s.connect(feed.port_b, chamber.port)
-        s.connect(piston.flange, m.flange)
-    s.add_output("x", m.s, "m")
-    return s
+    return _cylinder_on_a_mass(hierarchical, lambda: BoundCylinder("cyl"), R, "bound")
 
 
 def test_a_bound_parameter_is_the_composites_in_the_equations():
