@@ -42,7 +42,10 @@ def run_case(effect, work, T=8.0, friction=False, kind=None):
         from demo_rig import PARAMETERS       # a refit of the rig's own friction: totals
         truth = truth + PARAMETERS["updated"]["F_c"]
     drop, excess = improvement(d)
-    return dict(effect=effect, kind=kind, found=d.missing[0].effect if d.missing else "none",
+    found = d.missing[0].effect if d.missing else "none"
+    if d.missing and d.missing[0].alternatives:     # what the data cannot tell it from
+        found += " (or " + ", ".join(a["effect"] for a in d.missing[0].alternatives) + ")"
+    return dict(effect=effect, kind=kind, found=found,
                 verdict=d.verdict, why=why, excess=excess,
                 got=got, truth=truth, drop=drop, time=dt, ok=ok,
                 summary=d.summary() + "\n" + "\n".join(d.log))

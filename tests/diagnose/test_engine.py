@@ -191,6 +191,31 @@ def test_the_whole_record_gate_leaves_a_round_to_the_runners_up_in_criterion_ord
     assert (new, effect, lost, asked) == (None, None, ["effect a"], ["a"])
 
 
+def test_fits_within_the_chaos_bar_are_reported_as_alternatives():
+    """Two realisations of a chaotic model's chatter differ in judged error by up to the
+    acceptance bar, so a fit judged within the bar of the chosen one is one the data cannot
+    tell from it (the friction-on supply sag against a lower supply pressure) and is listed
+    with its judged error; on a calm model (bar 0) only the criterion's ambiguity counts."""
+    from hydromech.diagnose import engine
+    fits = [_fake_fit("a", 100.0, 2.0), _fake_fit("b", 101.0, 3.0),
+            _fake_fit("d", 150.0, 4.0), _fake_fit("e", 400.0, 5.0)]
+    results = {c.key: r for r, c in fits}
+    choice = engine._choose(results, [c for _, c in fits], 1000, 1.0, [])
+    (r, c) = choice.winner
+    assert c.component == "a"
+    calm = engine._alternatives(choice, r, c, engine._chaos_bar(0.0))
+    assert [a["component"] for a in calm] == ["b"]          # BIC 1.0 apart, within 2
+    bar = engine._chaos_bar(20.0)                            # 3 sqrt(2) 20 = 84.9
+    chaotic = engine._alternatives(choice, r, c, bar)
+    assert [(a["component"], a["judged_sse"]) for a in chaotic] == [("b", 101.0), ("d", 150.0)]
+    effect = engine._effect(c, r, 1)
+    effect.alternatives = chaotic
+    d = engine.Diagnosis(["y"], {"y": 1.0}, {"y": 0.5}, [], [effect], [], None, *[None] * 4,
+                         noise={}, verdict="explained")
+    line = [l for l in d.summary().splitlines() if "about as well" in l][0]
+    assert "judged error 100 here" in line and "parameter at d 150" in line
+
+
 def test_a_fit_on_the_physical_limit_of_its_effect_is_no_finding():
     """A parameter on a bound its range cannot be widened past (a mode's damping at its
     limit: no resonance left) takes the fit out of the ranking, whatever it explains; a bound

@@ -69,7 +69,9 @@ class Effect:
     fmu_parameters: dict
     nrmse_after: dict
     sse_valid: float = float("nan")
-    #: other effects that explain the judged data about as well (brief dicts)
+    #: other effects that explain the judged data about as well (brief dicts with their
+    #: ``judged_sse``): within the criterion's AMBIGUITY, or on a chaotic model within the
+    #: acceptance bar through its chaos (see _alternatives)
     alternatives: list = field(default_factory=list)
     #: fitted FMU parameters that ended on a bound of their (widened) range
     at_bound: list = field(default_factory=list)
@@ -86,7 +88,7 @@ class Effect:
 
     def brief(self) -> dict:
         return {"effect": self.effect, "component": self.component,
-                "parameters": _clean(self.parameters)}
+                "parameters": _clean(self.parameters), "judged_sse": _num(self.sse_valid)}
 
     def to_dict(self):
         return {"effect": self.effect, "component": self.component,
@@ -177,8 +179,11 @@ class Diagnosis:
                     f"{_fmt(r['low'])}{' or less' if r['low_open'] else ''} to "
                     f"{_fmt(r['high'])}{' or more' if r['high_open'] else ''}")
             if m.alternatives:
-                lines.append("   the data explain about as well: " + "; ".join(
-                    f"{a['effect']} at {a['component']}" for a in m.alternatives))
+                lines.append(f"   the data explain about as well (judged error "
+                             f"{_fmt(m.sse_valid)} here): " + "; ".join(
+                                 f"{a['effect']} at {a['component']}"
+                                 + (f" {_fmt(a['judged_sse'])}" if a.get("judged_sse")
+                                    is not None else "") for a in m.alternatives))
             worse = [c for c, (a, b) in m.whole_record.items() if b > a * 1.02]
             if worse:
                 lines.append(f"   whole-record NRMSE worse on {', '.join(worse)}")
@@ -843,6 +848,18 @@ def _chaos_bar(jitter: float) -> float:
     return CHAOS_Z * np.sqrt(2.0) * jitter
 
 
+def _alternatives(choice: _Choice, r, c: Candidate, chaos_bar: float) -> list:
+    """Brief dicts of the round's other fits that the judged data cannot tell from (r, c),
+    best judged first: those within the criterion's AMBIGUITY (``choice.close``) and, on a
+    chaotic model, those whose judged error differs from r's by less than the acceptance
+    bar through its chaos (two realisations of one model differ by that much; measured on
+    the friction-on supply-sag case: a 0.4 % lower supply pressure judged 1.49e4, the sag
+    1.87e4, the bar 9.6e3).  Reporting only: the choice among them is _choose's."""
+    close = {id(cc) for _, cc in choice.close}
+    return [_effect(cc, rr).brief() for rr, cc in choice.ranked
+            if cc is not c and (id(cc) in close or abs(rr.sse_valid - r.sse_valid) < chaos_bar)]
+
+
 def _with(c: Candidate, values: dict, name: str, x: float) -> dict:
     """``values`` with the fit parameter ``name`` and the parameters tied to it (c.tie) set
     to ``x``."""
@@ -858,10 +875,10 @@ def _try(session, setup, model: _Model, choice: _Choice, r, c: Candidate, sse_cu
     crit_new = fitting.criterion(r.sse_valid, n_valid, len(c.params) + c.complexity, ratio)
     log.append(f"round {k}: {label} {c.key} judged SSE {sse_cur:.4g} -> {r.sse_valid:.4g} "
                f"(gain {gain:.1%}), criterion {crit_old:.1f} -> {crit_new:.1f}")
-    alts = [_effect(cc, rr).brief() for rr, cc in choice.close if cc is not c]
+    chaos_bar = _chaos_bar(model.comp.sse_jitter)
+    alts = _alternatives(choice, r, c, chaos_bar)
     effect = _effect(c, r, k)
     effect.alternatives = alts
-    chaos_bar = _chaos_bar(model.comp.sse_jitter)
     if gain < MIN_GAIN or crit_new >= crit_old or sse_cur - r.sse_valid <= chaos_bar:
         effect.reason = (f"cuts the judged error by {gain:.0%} only (needs {MIN_GAIN:.0%})"
                          if gain < MIN_GAIN else "does not pay for its parameters"
