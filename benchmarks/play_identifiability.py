@@ -14,7 +14,9 @@ For each run it prints, against the recording:
 If two tolerances at the true gap differ by as much as two gaps do, no comparison of these
 kinds can tell the gaps apart from this record.
 
-    python benchmarks/play_identifiability.py [--T 8] [--band 21.5]
+    python benchmarks/play_identifiability.py [--T 8] [--band 21.5] [--kind fatigue]
+
+``--kind`` is the excitation (examples/rig_recordings.py: fatigue, sweep, wide_sweep, sine).
 """
 import argparse
 import os
@@ -40,10 +42,12 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--T", type=float, default=8.0, help="recording length [s]")
     ap.add_argument("--band", type=float, default=21.5, help="low-pass for the comparison [Hz]")
+    ap.add_argument("--kind", default="fatigue", help="excitation of the recording")
     args = ap.parse_args(argv)
     work = tempfile.mkdtemp(prefix="play_ident_")
-    rec = make_recording("play", os.path.join(work, "play.csv"), T=args.T, friction=True)
-    t, ref = excitation("fatigue", args.T, 2000.0)
+    rec = make_recording("play", os.path.join(work, "play.csv"), kind=args.kind, T=args.T,
+                         friction=True)
+    t, ref = excitation(args.kind, args.T, 2000.0)
     model = build_rig("updated", interface="play", gap=0.2e-3, friction=True, name="model")
     pb = model.add(sg.TablePlayback("reference_signal", t, ref))
     model.drive_input("reference", pb.y)

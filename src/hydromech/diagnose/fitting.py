@@ -437,11 +437,19 @@ def _rescan(problem: Problem, cand, r: FitResult, max_nfev: int) -> FitResult:
     if again.ok and again.sse_train < best:
         return again
     # the scan's point itself: evaluated like a fit, with the fit's covariance
-    values = _values(cand, best_x)
+    return _result_at(problem, r, _values(cand, best_x), best, r.std, r.nfev + evaluations + 1,
+                      "coarse-to-fine scan of a rough residual")
+
+
+def _result_at(problem: Problem, r: FitResult, values: dict, s_train: float, std: dict,
+               nfev: int, message: str) -> FitResult:
+    """The FitResult of a scanned point ``values`` (a scan's best or a bowl's vertex, not a
+    least-squares optimum): its training SSE as scanned, judged on the valid blocks like a
+    fit's (one run over the whole record)."""
     judged, full = judged_valid(problem, values)
-    return FitResult(r.key, values, best, sse(judged, full, problem.valid),
-                     nrmse_by_channel(problem, full, problem.valid), r.std, r.nfev + evaluations + 1,
-                     "coarse-to-fine scan of a rough residual", ok=bool(np.isfinite(best)))
+    return FitResult(r.key, values, s_train, sse(judged, full, problem.valid),
+                     nrmse_by_channel(problem, full, problem.valid), std, nfev, message,
+                     ok=bool(np.isfinite(s_train)))
 
 
 #: points of one scan of :func:`_bowl_scan`, and its half-widths in the optimiser's
@@ -511,17 +519,14 @@ def _bowl_scan(problem: Problem, cand, r: FitResult) -> FitResult:
         return r
     xv = x.copy()
     xv[0] = vertex
-    values = _values(cand, xv)
     s_train = judged(vertex)
-    judged_p, full = judged_valid(problem, values)
     std = dict(r.std)
     n_train = int(problem.train.sum()) * len(problem.outputs)
     dof = max(n_train * problem.n_eff_ratio - len(x), 1.0)
     sd = np.sqrt(max(s_train, 0.0) / dof / curvature)
     std[p0.name] = float(p0.from_unit(vertex) * sd) if p0.log else float(sd * p0.scale)
-    return FitResult(r.key, values, s_train, sse(judged_p, full, problem.valid),
-                     nrmse_by_channel(problem, full, problem.valid), std,
-                     r.nfev + evaluations + 1, BOWL_MESSAGE, ok=bool(np.isfinite(s_train)))
+    return _result_at(problem, r, _values(cand, xv), s_train, std, r.nfev + evaluations + 1,
+                      BOWL_MESSAGE)
 
 
 def fit_within_limits(problem: Problem, cand, x0=None, max_nfev: int = 30) -> FitResult:
