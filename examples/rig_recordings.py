@@ -100,7 +100,13 @@ def make_recording(effect: str, path, *, kind="fatigue", T=8.0, fs=2000.0, seed=
                    **rig) -> Recording:
     """Simulate the truth rig with ``effect`` concealed, add sensor noise, write ``path``
     (CSV with the RIG_SPEC §5 channels) and return the Recording."""
-    truth = truth_rig(effect, **rig)
+    return record(truth_rig(effect, **rig), path, kind=kind, T=T, fs=fs, seed=seed)
+
+
+def record(truth, path, *, kind="fatigue", T=8.0, fs=2000.0, seed=0) -> Recording:
+    """Simulate the System ``truth`` (a rig with the 'reference' input and the RIG_SPEC §5
+    outputs) on excitation ``kind`` (T [s], fs [Hz], seed of the fatigue profile), add the
+    sensor noise NOISE, write ``path`` (CSV) and return the Recording."""
     t, ref = excitation(kind, T, fs, seed)
     # the reference is a continuous signal that the acquisition samples: played back inside
     # the truth, exact between samples (an FMU input would be held over each step)

@@ -1,0 +1,149 @@
+"""Held-out diagnosis cases: machines, places, sizes and excitations that no decision rule of
+the diagnosis was tuned on.
+
+The proof table (benchmarks/diagnose_cases.py) is the set the engine was developed against:
+one recording per effect of the demonstration rig, one size each, mostly the fatigue profile.
+These cases were written down in session 9, after the engine's rules of that session were
+fixed, and were run once: their results are reported as they came out, not used to change a
+rule.  Each differs from its proof case in at least two of: the machine (the rig fed by a
+power unit through hoses, examples/hpu_rig.py), the place of the effect, its size, the
+excitation and the profile's seed.  Friction is off in truth and model (the friction-on
+cases are the proof table's).
+
+Pass: the top answer is the concealed effect, its principal parameter lies within 20 % of the
+truth and the most improved channel's NRMSE drops at least 5x (for 'none': nothing reported).
+The component the answer names is printed beside it.
+
+    python benchmarks/diagnose_holdout.py [--cases hpu_none,hpu_leakage] [--verbose]
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+import time
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "examples"))
+from demo_rig import build_rig  # noqa: E402
+from hpu_rig import build_hpu_rig  # noqa: E402
+from rig_recordings import improvement, record  # noqa: E402
+
+import hydromech  # noqa: E402
+from hydromech.components import signal as sg  # noqa: E402
+from hydromech.components import translational as tr  # noqa: E402
+
+CHANNELS = ["x_piston", "F_loadcell", "p_A", "p_B"]
+
+
+def _demo(name, **kw):
+    return build_rig("updated", friction=False, name=name, **kw)
+
+
+def _hpu(name, **kw):
+    # two segments a line: the hoses' first modes, at a fraction of the states of six
+    return build_hpu_rig("updated", friction=False, segments=2, name=name, **kw)
+
+
+def _leak(s, C):
+    s["cyl"].params["C_leak"].value = C
+    return s
+
+
+def _delay(s, T, a, b):
+    d = s.add(sg.TransportDelay("true_delay", order=4, T=T))
+    s.insert(d, a(s), b(s), port_a="u", port_b="y")
+    return s
+
+
+def _valve_gain(s, k):
+    s["valve"].params["K_v"].value *= k
+    return s
+
+
+def _coulomb(s, F_c, F_v):
+    g = s.add(tr.Fixed("true_ground"))
+    f = s.add(tr.CoulombFriction("true_friction", F_c_pos=F_c, F_c_neg=F_c, F_v=F_v))
+    s.connect(g.flange, f.flange_a)
+    s.connect(f.flange_b, s["cyl"].flange)
+    return s
+
+
+#: name: (truth builder, model builder, excitation, seed, effect, parameter, truth, model
+#: value or None (then the truth is compared with the fitted value itself))
+CASES = {
+    "hpu_none": (lambda: _hpu("truth"), lambda: _hpu("model"), "fatigue", 11,
+                 "none", None, None, None),
+    "hpu_leakage": (lambda: _leak(_hpu("truth"), 5e-12), lambda: _hpu("model"), "fatigue", 12,
+                    "leakage", "coefficient", 5e-12, None),
+    "hpu_dead_time": (lambda: _delay(_hpu("truth"), 8e-3, lambda s: s["ctrl"].y,
+                                     lambda s: s["valve"].u),
+                      lambda: _hpu("model"), "sweep", 0, "dead_time", "delay", 8e-3, None),
+    # a delay in the position feedback, not in the valve command
+    "feedback_delay": (lambda: _delay(_demo("truth"), 12e-3, lambda s: s["K_sx"].y,
+                                      lambda s: s["ctrl"].u_m),
+                       lambda: _demo("model"), "sweep", 0, "dead_time", "delay", 12e-3, None),
+    "weak_valve": (lambda: _valve_gain(_demo("truth"), 0.75), lambda: _demo("model"), "sine", 0,
+                   "gain", "factor", 0.75, 1.0),
+    "wide_play": (lambda: _demo("truth", interface="play", gap=0.4e-3),
+                  lambda: _demo("model"), "sweep", 0, "play", "gap", 0.4e-3, None),
+    "heavy_friction": (lambda: _coulomb(_demo("truth"), 500.0, 100.0), lambda: _demo("model"),
+                       "sine", 0, "friction", "coulomb", 500.0, None),
+}
+
+
+def verdict(effect, key, truth, ref, d) -> tuple[bool, float | None]:
+    """(pass, fitted principal parameter) of one diagnosis (module doc)."""
+    if effect == "none":
+        return not d.missing, None
+    if not d.missing:
+        return False, None
+    top = d.missing[0]
+    got = top.parameters.get(key)
+    if not isinstance(got, float):
+        return False, None
+    err = abs((got - ref) / (truth - ref) - 1) if ref is not None else abs(got / truth - 1)
+    return top.effect == effect and err <= 0.2 and improvement(d)[0] >= 5, got
+
+
+def run_case(name, work, T=8.0):
+    """Record the truth of case ``name``, diagnose it with the model and the full library."""
+    truth_of, model_of, kind, seed, effect, key, truth, ref = CASES[name]
+    rec = record(truth_of(), os.path.join(work, f"{name}.csv"), kind=kind, T=T, seed=seed)
+    t0 = time.perf_counter()
+    d = hydromech.diagnose(model_of(), rec, inputs=["reference"], outputs=CHANNELS,
+                           workdir=os.path.join(work, name), progress=False)
+    dt = time.perf_counter() - t0
+    ok, got = verdict(effect, key, truth, ref, d)
+    top = d.missing[0] if d.missing else None
+    found = f"{top.effect} at {top.component}" if top else "none"
+    if top and top.alternatives:
+        found += " (or " + ", ".join(a["effect"] for a in top.alternatives) + ")"
+    return dict(name=name, kind=kind, effect=effect, found=found, got=got, truth=truth,
+                drop=improvement(d)[0], verdict=d.verdict, time=dt, ok=ok,
+                summary=d.summary() + "\n" + "\n".join(d.log))
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--cases", default=",".join(CASES))
+    ap.add_argument("--T", type=float, default=8.0, help="recording length [s]")
+    ap.add_argument("--verbose", action="store_true", help="print each diagnosis' summary")
+    args = ap.parse_args(argv)
+    work = tempfile.mkdtemp(prefix="diagnose_holdout_")
+    print("| case | excitation | concealed | top answer | fit / truth | NRMSE drop | verdict "
+          "| time [s] | pass |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for name in args.cases.split(","):
+        r = run_case(name, work, args.T)
+        par = (f"{r['got']:.4g} / {r['truth']:.4g}" if r["got"] is not None else
+               (f"- / {r['truth']:.4g}" if r["truth"] is not None else ""))
+        print(f"| {name} | {r['kind']} | {r['effect']} | {r['found']} | {par} | "
+              f"{r['drop']:.1f}x | {r['verdict']} | {r['time']:.0f} | "
+              f"{'yes' if r['ok'] else 'NO'} |", flush=True)
+        if args.verbose:
+            print("\n".join("    " + ln for ln in r["summary"].splitlines()), flush=True)
+
+
+if __name__ == "__main__":
+    main()
