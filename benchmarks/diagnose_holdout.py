@@ -109,7 +109,15 @@ def verdict(effect, key, truth, ref, d) -> tuple[bool, float | None]:
 def run_case(name, work, T=8.0):
     """Record the truth of case ``name``, diagnose it with the model and the full library."""
     truth_of, model_of, kind, seed, effect, key, truth, ref = CASES[name]
-    rec = record(truth_of(), os.path.join(work, f"{name}.csv"), kind=kind, T=T, seed=seed)
+    try:
+        rec = record(truth_of(), os.path.join(work, f"{name}.csv"), kind=kind, T=T, seed=seed)
+    except hydromech.SimulationError as e:
+        # the truth itself cannot be run as declared (e.g. a hose pressure below vacuum,
+        # which the line model refuses): a row that says so, not a diagnosis
+        why = str(e).split(": ", 1)[-1].split(" (then:")[0]
+        return dict(name=name, kind=kind, effect=effect, found=f"truth not recordable: {why}",
+                    got=None, truth=truth, drop=float("nan"), verdict="-", time=0.0,
+                    ok=False, summary="")
     t0 = time.perf_counter()
     d = hydromech.diagnose(model_of(), rec, inputs=["reference"], outputs=CHANNELS,
                            workdir=os.path.join(work, name), progress=False)
