@@ -79,6 +79,12 @@ CASES = {
     "hpu_dead_time": (lambda: _delay(_hpu("truth"), 8e-3, lambda s: s["ctrl"].y,
                                      lambda s: s["valve"].u),
                       lambda: _hpu("model"), "sweep", 0, "dead_time", "delay", 8e-3, None),
+    # session 10: the power-unit rig cannot run the sweep (its return hose is drawn below
+    # vacuum at 5.4 s, with or without the delay; the line has no cavitation model), so the
+    # same delay on the sine, declared before it was diagnosed
+    "hpu_dead_time_sine": (lambda: _delay(_hpu("truth"), 8e-3, lambda s: s["ctrl"].y,
+                                          lambda s: s["valve"].u),
+                           lambda: _hpu("model"), "sine", 0, "dead_time", "delay", 8e-3, None),
     # a delay in the position feedback, not in the valve command
     "feedback_delay": (lambda: _delay(_demo("truth"), 12e-3, lambda s: s["K_sx"].y,
                                       lambda s: s["ctrl"].u_m),
