@@ -15,8 +15,8 @@ import time
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "examples"))
 from demo_rig import build_rig  # noqa: E402
-from rig_recordings import (PROOF_CASES, improvement, make_recording, proof_truth,  # noqa: E402
-                            proof_verdict)  # noqa: E402
+from rig_recordings import (PROOF_CASES, fit_cell, improvement, make_recording,  # noqa: E402
+                            proof_truth, proof_verdict, top_answer)
 
 import hydromech  # noqa: E402
 
@@ -42,9 +42,7 @@ def run_case(effect, work, T=8.0, friction=False, kind=None):
         from demo_rig import PARAMETERS       # a refit of the rig's own friction: totals
         truth = truth + PARAMETERS["updated"]["F_c"]
     drop, excess = improvement(d)
-    found = d.missing[0].effect if d.missing else "none"
-    if d.missing and d.missing[0].alternatives:     # what the data cannot tell it from
-        found += " (or " + ", ".join(a["effect"] for a in d.missing[0].alternatives) + ")"
+    found = top_answer(d)
     return dict(effect=effect, kind=kind, found=found,
                 verdict=d.verdict, why=why, excess=excess,
                 got=got, truth=truth, drop=drop, time=dt, ok=ok,
@@ -65,8 +63,7 @@ def main(argv=None):
     print("|---|---|---|---|---|---|---|---|---|")
     for effect in args.effects.split(","):
         r = run_case(effect, work, args.T, args.friction, args.kind)
-        par = (f"{r['got']:.4g} / {r['truth']:.4g}" if isinstance(r["got"], float) else
-               (f"- / {r['truth']:.4g}" if r["truth"] is not None else ""))
+        par = fit_cell(r["got"], r["truth"])
         print(f"| {effect} | {r['kind']} | {r['found']} | {par} | {r['drop']:.1f}x | "
               f"{r['excess']:.1f}x | {r['verdict']} | {r['time']:.0f} | {'yes' if r['ok'] else 'NO'} |", flush=True)
         if args.verbose:

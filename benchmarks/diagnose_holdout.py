@@ -27,7 +27,7 @@ import time
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "examples"))
 from demo_rig import build_rig  # noqa: E402
 from hpu_rig import build_hpu_rig  # noqa: E402
-from rig_recordings import improvement, record  # noqa: E402
+from rig_recordings import fit_cell, improvement, record, top_answer  # noqa: E402
 
 import hydromech  # noqa: E402
 from hydromech.components import signal as sg  # noqa: E402
@@ -129,10 +129,7 @@ def run_case(name, work, T=8.0):
                            workdir=os.path.join(work, name), progress=False)
     dt = time.perf_counter() - t0
     ok, got = verdict(effect, key, truth, ref, d)
-    top = d.missing[0] if d.missing else None
-    found = f"{top.effect} at {top.component}" if top else "none"
-    if top and top.alternatives:
-        found += " (or " + ", ".join(a["effect"] for a in top.alternatives) + ")"
+    found = top_answer(d, where=True)
     return dict(name=name, kind=kind, effect=effect, found=found, got=got, truth=truth,
                 drop=improvement(d)[0], verdict=d.verdict, time=dt, ok=ok,
                 summary=d.summary() + "\n" + "\n".join(d.log))
@@ -150,8 +147,7 @@ def main(argv=None):
     print("|---|---|---|---|---|---|---|---|---|")
     for name in args.cases.split(","):
         r = run_case(name, work, args.T)
-        par = (f"{r['got']:.4g} / {r['truth']:.4g}" if r["got"] is not None else
-               (f"- / {r['truth']:.4g}" if r["truth"] is not None else ""))
+        par = fit_cell(r["got"], r["truth"])
         print(f"| {name} | {r['kind']} | {r['effect']} | {r['found']} | {par} | "
               f"{r['drop']:.1f}x | {r['verdict']} | {r['time']:.0f} | "
               f"{'yes' if r['ok'] else 'NO'} |", flush=True)

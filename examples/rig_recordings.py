@@ -177,6 +177,25 @@ def improvement(diagnosis) -> tuple[float, float]:
     return drop, excess
 
 
+def top_answer(diagnosis, where: bool = False) -> str:
+    """The top answer as a proof table prints it: the effect (and with ``where`` its
+    component), then the alternatives the data cannot tell it from; 'none' if nothing."""
+    if not diagnosis.missing:
+        return "none"
+    top = diagnosis.missing[0]
+    text = f"{top.effect} at {top.component}" if where else top.effect
+    if top.alternatives:
+        text += " (or " + ", ".join(a["effect"] for a in top.alternatives) + ")"
+    return text
+
+
+def fit_cell(got, truth) -> str:
+    """'fit / truth' of a proof table's principal parameter ('- / truth' without a fit)."""
+    if isinstance(got, float):
+        return f"{got:.4g} / {truth:.4g}"
+    return f"- / {truth:.4g}" if truth is not None else ""
+
+
 def proof_verdict(effect: str, diagnosis, friction: bool = False) -> tuple[bool, str]:
     """Whether a diagnosis of the proof case passes: the top answer names the concealed
     effect, its principal parameter lies within 20 % of the truth, and the most improved
