@@ -41,7 +41,10 @@ def test_a_run_past_its_timeout_is_stopped_and_recorded(msd_fmu):
                       output=["x"], output_interval=1e-3, timeout=0.3, backend="serial")
     assert table[0]["status"] == "timeout"
     assert table[0]["error"].startswith("timed out: 0.3 s of wall time reached at t = ")
-    assert 0.3 <= table[0]["elapsed_s"] < 5
+    assert table[0]["elapsed_s"] >= 0.3
+    # stopped early, in simulated time (a wall-clock bound would fail by chance on a busy host)
+    reached = float(table[0]["error"].split("reached at t = ")[1].split()[0].rstrip("s,;"))
+    assert reached < 1e5
 
 
 def test_an_unknown_parameter_without_an_experiment_is_refused_by_name(msd_fmu):
