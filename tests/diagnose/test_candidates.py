@@ -414,3 +414,28 @@ def test_every_candidate_model_starts_where_the_model_starts(tmp_path):
                                start_values={p.name: p.initial for p in c.params})
         assert r["pendulum.phi"][0] == pytest.approx(-0.5), c.key
         assert r["pendulum.w"][0] == pytest.approx(0.3), c.key
+
+
+def test_a_dead_time_is_offered_in_the_feedback_of_a_closed_loop():
+    """The position feedback sensor -> gain -> controller is a path a measurement latency
+    sits on: one dead time there (before the gain: one after it is the same), no gain (a
+    scale error of the measurement is sensor_gain's); a sensor that only feeds a recorded
+    output has none."""
+    from demo_rig import build_rig
+    s = build_rig("updated", friction=False)
+    ctx = ctx_for(s, {"x_piston": 1e-3, "F_loadcell": 1e3}, inputs=["reference"])
+    assert [(a.full_name, b.full_name) for a, b in cd.feedback_paths(s, ctx)] == [
+        ("pos_sensor.y", "K_sx.u"), ("K_sx.y", "ctrl.u_m")]
+    cands = by_key(candidates_for(s, ctx))
+    assert "dead_time:pos_sensor.y -> K_sx.u" in cands
+    assert "dead_time:K_sx.y -> ctrl.u_m" not in cands
+    assert not [k for k in cands if k.startswith("gain:") and ("K_sx" in k or "pos_s" in k)]
+    built = cands["dead_time:pos_sensor.y -> K_sx.u"].build(s)
+    delay = built["dead_time_K_sx_u"]
+    links = {frozenset((a.full_name, b.full_name)) for a, b in built.connections}
+    assert frozenset(("pos_sensor.y", delay.u.full_name)) in links
+    assert frozenset((delay.y.full_name, "K_sx.u")) in links
+    built.compile()
+    # an open loop (the specimen rig: a force command, sensors recorded only) has no feedback
+    o = specimen_rig()
+    assert cd.feedback_paths(o, ctx_for(o, {"F": 1e3, "x": 1e-3}, inputs=["F_cmd"])) == []

@@ -33,7 +33,8 @@ friction_asymmetric    the same with its own level per sliding direction; an exi
                        StribeckFriction: replaced by AsymmetricStribeckFriction
 dead_time              a sg.TransportDelay in each signal connection on a path from a recorded
                        input to the plant (a physical component's signal input) or, in a
-                       model without one, into a dynamic signal block
+                       model without one, into a dynamic signal block; and on each path
+                       from a sensor's signal into a block of such a path (the feedback)
 gain                   a sg.Gain in such a connection; at a ServoValve4Way its own K_v
 sensor_offset          a constant added to each recorded output
 entrained_air          a DoubleActingCylinder replaced by an EntrainedAirCylinder
@@ -652,7 +653,8 @@ def _signal_drivers(system) -> dict:
 
 
 def _is_signal_block(comp) -> bool:
-    return bool(comp.ports) and all(p.domain == "signal" for p in comp.ports.values())
+    ports = getattr(comp, "ports", None)      # a System's own inputs and outputs have none
+    return bool(ports) and all(p.domain == "signal" for p in ports.values())
 
 
 def _is_dynamic_block(comp) -> bool:
@@ -723,6 +725,63 @@ def command_paths(system: System, ctx: Context) -> list[tuple]:
         for e in edges:
             if leads(e) and e in direct and e not in out:
                 out.append(e)
+    return out
+
+
+def feedback_paths(system: System, ctx: Context) -> list[tuple]:
+    """Signal connections (driver, input) on a path from a physical component's signal output
+    (a sensor) through signal blocks into a block of a command path (command_paths: the
+    controller a recorded input drives): the measurement side of a closed loop, where a
+    sampling, filtering or transmission latency sits.  A sensor whose signal reaches no
+    command path (a recorded output only) has none.  Only direct connections are returned."""
+    command = command_paths(system, ctx)
+    loop_blocks = {c.owner for e in command for c in e if _is_signal_block(c.owner)}
+    if not loop_blocks:
+        return []
+    direct = {(a, b) for a, b in system.connections if a.domain == "signal"}
+    direct |= {(b, a) for a, b in direct}
+    fans: dict = {}
+    for inp, drv in _signal_drivers(system).items():
+        if isinstance(inp, RealInput) and not isinstance(inp, RealOutput):
+            fans.setdefault(drv, []).append(inp)
+    sensors = sorted((p for c in system.components.values() if not _is_signal_block(c)
+                      for p in getattr(c, "ports", {}).values() if isinstance(p, RealOutput)),
+                     key=lambda c: c.full_name)
+    memo: dict = {}
+
+    def reaches_loop(o, stack=()) -> bool:
+        """Whether output ``o`` feeds a command-path block (through signal blocks)."""
+        if o in memo:
+            return memo[o]
+        if o in stack:
+            return False
+        ok = False
+        for inp in fans.get(o, []):
+            if inp.owner in loop_blocks:
+                ok = True
+            elif _is_signal_block(inp.owner):
+                ok |= any(reaches_loop(q, stack + (o,)) for q in inp.owner.ports.values()
+                          if isinstance(q, RealOutput))
+        memo[o] = ok
+        return ok
+
+    out, frontier, seen = [], list(sensors), set()
+    while frontier:
+        o = frontier.pop(0)
+        if o in seen or not reaches_loop(o):
+            continue
+        seen.add(o)
+        for inp in sorted(fans.get(o, []), key=lambda c: c.full_name):
+            e = (o, inp)
+            if inp.owner in loop_blocks:
+                if e in direct and e not in command and e not in out:
+                    out.append(e)
+            elif _is_signal_block(inp.owner):
+                outs = [q for q in inp.owner.ports.values() if isinstance(q, RealOutput)]
+                if any(reaches_loop(q) for q in outs):
+                    if e in direct and e not in out:
+                        out.append(e)
+                    frontier += outs
     return out
 
 
@@ -980,17 +1039,19 @@ def dead_time_range(system: System, ctx: Context) -> tuple[float, float, float]:
 @effect("dead_time", "gain")
 def command_path(system: System, ctx: Context) -> list[Candidate]:
     """A dead time (sg.TransportDelay, Padé order 4) and a gain (sg.Gain, 0.05 .. 20) in
-    every signal connection of command_paths; where the path ends at a ServoValve4Way its
+    every signal connection of command_paths, and a dead time in every one of
+    feedback_paths (the latency of a measurement that closes a loop); where the path ends at a ServoValve4Way its
     own K_v is the gain candidate (complexity 0).  A delay right after a Gain equals one
     before it and is offered once; an inserted gain next to a Gain block whose k is fitted
     as a parameter is not offered."""
     lower, upper, x0 = dead_time_range(system, ctx)
     paths = command_paths(system, ctx)
-    on_path = {inp for _, inp in paths}
+    feedback = feedback_paths(system, ctx)
+    on_path = {inp for _, inp in paths + feedback}
     units = tuple(sorted(set(ctx.units.values()))) or ("m", "N", "Pa", "")
     out = []
     valves = set()
-    for src, tgt in paths:
+    for src, tgt in paths + feedback:
         where = f"{_ref(src)} -> {tgt.full_name}"
         tag = _slug(f"{tgt.owner.name}_{tgt.name}")
         if not (isinstance(src.owner, sg.Gain) and src.owner.u in on_path):
@@ -1006,6 +1067,8 @@ def command_path(system: System, ctx: Context) -> list[Candidate]:
                 f"{where}", [FitParam(f"{name}.T", lower, upper, x0,
                                       limit=(0.0, ctx.duration / 2))], build,
                 lambda v, n=name: {"delay": v[f"{n}.T"]}, (), units, adds=name))
+        if (src, tgt) in feedback:      # a measurement's latency; its scale is sensor_gain's
+            continue
         valve = tgt.owner
         if isinstance(valve, hy.ServoValve4Way):
             if valve.name in valves:
