@@ -21,8 +21,8 @@ Rules:
   power with a symbolic exponent needs a dimensionless base and exponent.
 * sin, cos, tan, exp, log, sinh, cosh, tanh (and their kin) take a dimensionless argument and
   return a dimensionless value; asin, acos, atan, atan2 return an angle (rad).  Abs, floor,
-  ceiling keep the dimension; sign and Heaviside return 1.  A table (core.functions.Table)
-  has an undeclared value; its argument is checked inside.
+  ceiling keep the dimension; sign, Heaviside and a Latch (core.functions) return 1.  A
+  table (core.functions.Table) has an undeclared value; its argument is checked inside.
 * **rad.**  rad stays a base unit of its own in the unit table (FMI 2.0's BaseUnit keeps
   rad/s apart from Hz, a recording in deg converts to rad), and the check carries its
   exponent, so messages show rad/s where an angular speed is meant.  But, as in the unit check
@@ -58,7 +58,7 @@ from sympy.core.relational import Relational
 from sympy.logic.boolalg import Boolean, BooleanAtom
 
 from ..core.errors import ModelError
-from ..core.functions import Table, TableDerivative
+from ..core.functions import Latch, Table, TableDerivative
 from ..core.variables import der_order, is_der, time
 from ..fmu_export.units import BASE_UNITS, si_factor
 
@@ -178,7 +178,7 @@ _INVERSE_TRIG = (sp.asin, sp.acos, sp.atan, sp.acot, sp.asec, sp.acsc)
 #: functions whose value has the dimension of their (first) argument
 _SAME = (sp.Abs, sp.floor, sp.ceiling, sp.re, sp.im, sp.conjugate)
 #: functions with a dimensionless value whatever their argument's dimension
-_INDICATOR = (sp.sign, sp.Heaviside)
+_INDICATOR = (sp.sign, sp.Heaviside, Latch)
 
 
 class DimensionWalker:

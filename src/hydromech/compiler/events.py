@@ -4,12 +4,18 @@ sign, Abs, Min, Max, Heaviside and Piecewise conditions are replaced by expressi
 symbols ``mode[k]`` (+1 or -1), where mode k is the sign of event indicator z_k at the last
 event.  Between events the equations are then smooth (the solver never sees a kink inside a
 step), and the runtime switches modes only where it has located a zero crossing of z_k.
+
+A Latch(set, hold) (core.functions) becomes a mode whose indicator depends on the mode itself,
+z_k = Piecewise((hold, mode[k] > 0), (set, True)): the runtime evaluates the indicators with
+the current modes and iterates them to a fixed point at an event, so this hysteresis needs no
+more than the indicator.
 """
 from __future__ import annotations
 
 import sympy as sp
 
 from ..core.errors import ModelError
+from ..core.functions import Latch
 from .flat import Equation, FlatModel
 
 
@@ -30,6 +36,7 @@ class _Indicators:
     def __init__(self):
         self.exprs: list[sp.Expr] = []
         self.index: dict[sp.Expr, int] = {}
+        self.latches: dict[tuple, int] = {}
 
     def mode(self, g: sp.Expr) -> sp.Expr:
         """+-mode symbol for indicator g (sharing one indicator between g and -g)."""
@@ -41,6 +48,17 @@ class _Indicators:
         self.index[g] = len(self.exprs)
         self.exprs.append(g)
         return mode_symbol(self.index[g])
+
+    def latch(self, set_expr: sp.Expr, hold: sp.Expr) -> sp.Expr:
+        """The mode symbol of a latch, its indicator an expression of that mode (one mode per
+        distinct (set, hold) pair)."""
+        key = (set_expr, hold)
+        if key not in self.latches:
+            k = len(self.exprs)
+            m = mode_symbol(k)
+            self.latches[key] = k
+            self.exprs.append(sp.Piecewise((hold, sp.StrictGreaterThan(m, 0)), (set_expr, True)))
+        return mode_symbol(self.latches[key])
 
 
 def _condition(cond, ind: _Indicators, origin):
@@ -64,6 +82,8 @@ def _replace(expr, ind: _Indicators, origin):
         else None
     if isinstance(expr, sp.sign):
         return ind.mode(args[0])
+    if isinstance(expr, Latch):
+        return ind.latch(*args)
     if isinstance(expr, sp.Abs):
         return ind.mode(args[0]) * args[0]
     if isinstance(expr, sp.Heaviside):
@@ -96,7 +116,7 @@ def extract_events(flat: FlatModel) -> FlatModel:
     return flat.copy(equations=eqs, aliases=aliases, indicators=list(ind.exprs))
 
 
-_EVENT_FUNCS = (sp.sign, sp.Abs, sp.Heaviside, sp.Max, sp.Min, sp.Piecewise)
+_EVENT_FUNCS = (sp.sign, sp.Abs, sp.Heaviside, sp.Max, sp.Min, sp.Piecewise, Latch)
 
 
 def _has_event(expr) -> bool:

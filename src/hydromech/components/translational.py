@@ -8,6 +8,7 @@ from __future__ import annotations
 from sympy import Eq, Max, Min, Piecewise, exp, pi
 
 from ..core import Component, Flange, ModelError, Option, Param
+from ..core.functions import Latch
 
 
 class Mass(Component):
@@ -317,6 +318,97 @@ class CoulombFriction(_SlidingFriction):
         return Piecewise((self.F_v * v + self.F_c_pos, v >= th),
                          (self.F_v * v - self.F_c_neg, v <= -th),
                          (v / th * up, v >= 0), (v / th * down, True))
+
+
+class MassWithStickFriction(Component):
+    """A mass sliding on the housing with Stribeck friction whose sticking is a discrete mode,
+    as [@MSL Modelica.Mechanics.Translational.Components.MassWithStopAndFriction] (without
+    its stops and length): flange_a and flange_b both sit on the mass, at s [m], and
+    F = flange_a.f + flange_b.f [N] is the force applied to it by what is connected.
+
+    Three modes (``mode`` = +1 sliding forward, 0 stuck, -1 sliding backward):
+
+        stuck:    a = 0, v = 0 exactly, friction f = F (whatever holds the mass)
+                  released when |F| > F_s, in the direction of F
+        sliding:  m a = F - f,  f = d (F_c + (F_s - F_c) exp(-c_v d v)) + F_v v,
+                  d = +1 / -1 the sliding direction, frozen while sliding
+                  sticks again when v crosses zero (to -d v_small) with |F| <= F_s;
+                  otherwise it reverses and slides on in the direction of F
+
+    with v = ds/dt [m/s], a = dv/dt [m/s2].  The direction comes from the force at breakaway,
+    where v = 0, never from the sign of v.  Each sliding direction is a Latch (core.functions):
+    forward latches when F - F_s >= 0 and holds while v + v_small >= 0, backward likewise
+    mirrored, each blocked while the other holds, so at an event the modes settle in two or
+    three passes and never chatter.  Sticking is detected a little past v = 0 (at
+    d v = -v_small, a velocity error the solver tolerates anyway) so that a block stopped and
+    pushed on in the same direction does not read its own stop as a reversal; while stuck the
+    integrator's velocity state u relaxes to 0 with the time constant tau_stick (invisible:
+    v = 0 exactly) for the same reason.  Compared with the regularised StribeckFriction it
+    has no creep at rest and an exact breakaway, at the price of events at every stop and
+    breakaway; F_c <= F_s is assumed (a sliding friction above the breakaway level would
+    stick and break away at one instant).
+
+    Parameters:
+        m [kg]            mass (> 0)
+        F_s [N]           breakaway (static) friction (> 0)
+        F_c [N]           Coulomb friction (>= 0, <= F_s)
+        F_v [N s/m]       viscous friction coefficient (>= 0)
+        c_v [s/m]         Stribeck transition coefficient (>= 0)
+        v_small [m/s]     velocity past zero at which a sliding mass is taken as stopped (> 0)
+        tau_stick [s]     relaxation time of the hidden velocity state while stuck (> 0)
+    Variables: s [m], v [m/s] (0 while stuck), a [m/s2], u [m/s] velocity state, F [N]
+        applied force, f [N] friction force on the mass (against +s), mode [1]
+        (+1 / 0 / -1), fwd, bwd [1] the two latches (+1 while sliding that way)
+    Ports: flange_a, flange_b (both on the mass)
+    """
+    m = Param(1.0, "kg", "mass", min=0.0, min_inclusive=False, fit=(0.3, 3.0))
+    F_s = Param(600.0, "N", "breakaway (static) friction force", min=0.0, min_inclusive=False)
+    F_c = Param(260.0, "N", "Coulomb friction force", min=0.0)
+    F_v = Param(218.75, "N s/m", "viscous friction coefficient", min=0.0)
+    c_v = Param(25.0, "s/m", "Stribeck transition coefficient", min=0.0)
+    v_small = Param(1e-6, "m/s", "velocity past zero at which a sliding mass is stopped",
+                    min=0.0, min_inclusive=False)
+    tau_stick = Param(1e-3, "s", "relaxation time of the velocity state while stuck", min=0.0,
+                      min_inclusive=False)
+    s0 = Option(0.0, "m", "initial position (start value of s)", start_of="s")
+    v0 = Option(0.0, "m/s", "initial velocity (start value of u; |v0| > v_small slides)",
+                start_of="u")
+    positional_args = ("s0", "v0")
+
+    def setup(self):
+        self.flange_a = self.add_port(Flange, "flange_a")
+        self.flange_b = self.add_port(Flange, "flange_b")
+        self.s = self.variable("s", "m", "position", start=self.s0, nominal=1e-3,
+                               state_select="prefer")
+        self.u = self.variable("u", "m/s", "velocity state (the velocity while sliding)",
+                               start=self.v0, nominal=1e-2, state_select="prefer")
+        self.v = self.variable("v", "m/s", "velocity (exactly 0 while stuck)", nominal=1e-2)
+        self.a = self.variable("a", "m/s2", "acceleration", nominal=1.0)
+        self.F = self.variable("F", "N", "force applied through the flanges", nominal=1e3)
+        self.f = self.variable("f", "N", "friction force on the mass (against +s)",
+                               nominal=1e3)
+        self.fwd = self.variable("fwd", "1", "+1 while sliding forward, else -1")
+        self.bwd = self.variable("bwd", "1", "+1 while sliding backward, else -1")
+        self.mode = self.variable("mode", "1", "+1 sliding forward, 0 stuck, -1 backward")
+
+    def equations(self):
+        F, u, F_s = self.F, self.u, self.F_s
+        fwd_on, bwd_on = (1 + self.fwd) / 2, (1 + self.bwd) / 2       # 0 or 1
+        sliding, d = fwd_on + bwd_on, fwd_on - bwd_on
+        f_slide = d * (self.F_c + (F_s - self.F_c) * exp(-self.c_v * d * u)) + self.F_v * u
+        return [
+            Eq(self.flange_a.s, self.s), Eq(self.flange_b.s, self.s),
+            Eq(F, self.flange_a.f + self.flange_b.f),
+            Eq(self.fwd, Latch((1 - bwd_on) * (F - F_s) - bwd_on * F_s,
+                               u - self.bwd * self.v_small)),
+            Eq(self.bwd, Latch((1 - fwd_on) * (-F - F_s) - fwd_on * F_s,
+                               -u - self.fwd * self.v_small)),
+            Eq(self.mode, d),
+            Eq(self.f, sliding * f_slide + (1 - sliding) * F),
+            Eq(self.m * self.a, F - self.f),
+            Eq(self.v, sliding * u),
+            Eq(self.der(self.s), self.v),
+            Eq(self.der(u), self.a - (1 - sliding) * u / self.tau_stick)]
 
 
 class Play(TwoFlange):

@@ -150,3 +150,27 @@ class TableDerivative(sp.Function):
                              "impulses. Use kind='cosine' or drive the position through a "
                              "filter (PositionSource with exact=False)")
         return TableDerivative(self.args[0], sp.Integer(n + 1), self.args[2])
+
+
+class Latch(sp.Function):
+    """Latch(set, hold): a discrete mode with memory, +1 (latched) or -1 (released).
+
+    A released latch latches when ``set`` >= 0; a latched one stays latched while ``hold``
+    >= 0 and is released when it falls below.  Between events the value is frozen; the
+    compiler (compiler/events.py) gives it one event indicator that depends on its own mode,
+
+        z = hold   while latched,   z = set   while released,
+
+    so the runtime switches it where the solver locates a zero crossing of z, and at an event
+    iterates all modes to a fixed point (a latch that is set and at once released again is
+    reported as chattering).  ``set`` and ``hold`` are expressions of any dimension (each is
+    compared with zero), and may use variables whose equations are other latches: a
+    component with several coupled discrete states (stuck / sliding forward / backward) gives
+    each its own variable.  Like every mode, a latch starts latched (+1) before the first
+    evaluation at initialisation, so its ``hold`` decides the start: a latch whose hold is
+    negative there starts released."""
+    nargs = 2
+    is_real = True
+
+    def fdiff(self, argindex=1):
+        return sp.Integer(0)
