@@ -345,13 +345,12 @@ class MassWithStickFriction(Component):
     integrator's velocity state u relaxes to 0 with the time constant tau_stick (invisible:
     v = 0 exactly) for the same reason.  Compared with the regularised StribeckFriction it
     has no creep at rest and an exact breakaway, at the price of events at every stop and
-    breakaway; F_c <= F_s is assumed (a sliding friction above the breakaway level would
-    stick and break away at one instant).
+    breakaway.
 
     Parameters:
         m [kg]            mass (> 0)
         F_s [N]           breakaway (static) friction (> 0)
-        F_c [N]           Coulomb friction (>= 0, <= F_s)
+        F_c [N]           Coulomb friction (>= 0)
         F_v [N s/m]       viscous friction coefficient (>= 0)
         c_v [s/m]         Stribeck transition coefficient (>= 0)
         v_small [m/s]     velocity past zero at which a sliding mass is taken as stopped (> 0)
