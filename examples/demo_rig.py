@@ -71,7 +71,9 @@ def build_rig(params: str | dict = "updated", *, interface: str = "rigid", frict
     single RIG_SPEC §2 values (e.g. V_0=1.2e-4, n_modes=6); interface: 'rigid' (rod and beam tip
     move together; m_act + m_tip are lumped on the tip DOF before the modal analysis, RIG_SPEC
     §3) or 'play' (a hard-stop interface of total free travel ``gap`` [m], default g = 0.17 mm,
-    between the rod mass and the beam tip with m_tip); friction: Stribeck friction on the rod;
+    between the rod mass and the beam tip with m_tip); friction: Stribeck friction on the rod
+    (True: the regularised StribeckFriction of RIG_SPEC §3; 'stick': the same levels with a true
+    stick state, the rod a MassWithStickFriction; 'viscous': F_v only; False: none);
     control: 'position' (feedback K_sx x_piston) or 'force' (feedback K_sf F_loadcell);
     K_p, K_i, K_d: controller gains (defaults: GAINS)."""
     base = params if isinstance(params, dict) else PARAMETERS[params]
@@ -82,8 +84,10 @@ def build_rig(params: str | dict = "updated", *, interface: str = "rigid", frict
         raise ValueError(f"interface must be 'rigid' or 'play', not {interface!r}")
     if control not in ("position", "force", "open"):
         raise ValueError(f"control must be 'position', 'force' or 'open', not {control!r}")
-    if friction not in (True, False, "viscous"):
-        raise ValueError(f"friction must be True, False or 'viscous', not {friction!r}")
+    if friction not in (True, False, "viscous", "stick"):
+        raise ValueError(f"friction must be True, False, 'viscous' or 'stick', not "
+                         f"{friction!r}")
+    stick = friction == "stick"
     key = "updated" if not isinstance(params, dict) and params == "updated" else "nominal"
     gains = list(GAINS[(key, "force" if control == "force" else "position")])
     for i, g in enumerate((K_p, K_i, K_d)):
@@ -91,7 +95,7 @@ def build_rig(params: str | dict = "updated", *, interface: str = "rigid", frict
             gains[i] = g
 
     s = System(name, f"NLR demonstration rig, {interface} interface, {control} control, "
-                     f"friction {'on' if friction else 'off'}")
+                     f"friction {'stick' if stick else 'on' if friction else 'off'}")
     ref = s.add_input("reference", unit="V", description="controller reference")
 
     # hydraulics: supply, tank, servo valve, cylinder (RIG_SPEC §3)
@@ -112,10 +116,10 @@ def build_rig(params: str | dict = "updated", *, interface: str = "rigid", frict
     s.connect(cyl.flange, loadcell.flange_a)
     if friction == "viscous":      # friction linearised to its viscous part (RIG_SPEC §4)
         fric = s.add(tr.Damper("friction", d=p["F_v"]))
-    elif friction:
+    elif friction and not stick:
         fric = s.add(tr.StribeckFriction("friction", F_s=p["F_s"], F_c=p["F_c"], F_v=p["F_v"],
                                          c_v=p["c_v"], v_th=p["v_th"]))
-    if friction:
+    if friction and not stick:
         s.connect(housing.flange, fric.flange_a)
         s.connect(fric.flange_b, cyl.flange)
 
@@ -125,17 +129,17 @@ def build_rig(params: str | dict = "updated", *, interface: str = "rigid", frict
         # RIG_SPEC lumps m_act on the tip before the modal analysis; the rod stays a body of
         # its own on the actuator side of the load cell, which then reads the force on the
         # structure alone (the beam's m_basis takes the rod's inertia out of the tip force)
-        rod = s.add(tr.Mass("rod", m=p["m_act"]))
+        rod = s.add(_rod(p, stick))
         beam = s.add(st.EulerBernoulliBeam("beam", m_tip=p["m_tip"], m_basis=p["m_act"],
                                            **beam_args))
-        s.connect(cyl.flange, rod.flange)
+        s.connect(cyl.flange, rod.flange_a if stick else rod.flange)
         s.connect(loadcell.flange_b, beam.tip)
         force_signal = loadcell.y
     else:
-        rod = s.add(tr.Mass("rod", m=p["m_act"]))
+        rod = s.add(_rod(p, stick))
         play = s.add(tr.Play("play", g=p["g"], K=p["K_is"], D=p["D_is"]))
         beam = s.add(st.EulerBernoulliBeam("beam", m_tip=p["m_tip"], **beam_args))
-        s.connect(cyl.flange, rod.flange)
+        s.connect(cyl.flange, rod.flange_a if stick else rod.flange)
         s.connect(loadcell.flange_b, play.flange_a)
         s.connect(play.flange_b, beam.tip)
         force_signal = loadcell.y
@@ -159,6 +163,15 @@ def build_rig(params: str | dict = "updated", *, interface: str = "rigid", frict
     s.connect(ref, ctrl.u_s)
     s.connect(ctrl.y, valve.u)
     return _add_channels(s, ctrl.y, valve, cyl, force_signal)
+
+
+def _rod(p, stick):
+    """The actuator rod: a Mass, or with friction='stick' a MassWithStickFriction carrying the
+    rig's Stribeck levels (the friction is then part of the rod, not a separate element)."""
+    if stick:
+        return tr.MassWithStickFriction("rod", m=p["m_act"], F_s=p["F_s"], F_c=p["F_c"],
+                                        F_v=p["F_v"], c_v=p["c_v"])
+    return tr.Mass("rod", m=p["m_act"])
 
 
 def _add_channels(s, command, valve, cyl, force_signal):
