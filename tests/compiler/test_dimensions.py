@@ -201,7 +201,7 @@ def test_the_library_is_covered():
 
 
 # ---- the rig and the examples (importable through pytest's pythonpath) ----------------------
-@pytest.mark.parametrize("friction", [True, False, "viscous"])
+@pytest.mark.parametrize("friction", [True, False, "viscous", "stick"])
 @pytest.mark.parametrize("interface", ["rigid", "play"])
 def test_demo_rig_passes(friction, interface):
     import demo_rig

@@ -180,3 +180,23 @@ def test_a_mass_spring_with_coulomb_friction_loses_4_F_c_over_k_a_cycle_and_stop
     swing = (t > 0.01) & (t < half - 0.01)
     assert x[swing] == pytest.approx(F_c / k + (x0 - F_c / k) * np.cos(w * t[swing]),
                                      abs=1e-7)
+
+
+def test_the_rigs_rod_with_a_stick_state_holds_still_until_the_cylinder_force_reaches_F_s(
+        export):
+    import demo_rig
+    F_s = demo_rig.PARAMETERS["updated"]["F_s"]
+    fmu = export(demo_rig.build_rig("updated", friction="stick", name="rig_stick"))
+    # a constant reference: the pressures build up, the rod breaks away after some 3 ms
+    res = hydromech.simulate(fmu, stop_time=0.02, input={"reference": ([0.0, 0.02], [0.4, 0.4])},
+                             output=["x_piston", "rod.F", "rod.mode"], output_interval=1e-5)
+    moved = np.flatnonzero(res["rod.mode"] != 0)
+    assert moved.size, "the rod never broke away"
+    before = slice(0, moved[0])
+    # held, no creep: the rod's position is the beam tip's, a sum over the modal states (the
+    # states index reduction kept), so it is zero to their round-off only
+    assert np.all(np.abs(res["x_piston"][before]) < 1e-20)
+    assert np.all(np.abs(res["rod.F"][before]) <= F_s)
+    # released where the applied force crosses F_s (it rises by about 5 N a sample), not before
+    assert np.abs(res["rod.F"][moved[0] - 1]) > 0.99 * F_s
+    assert np.abs(res["rod.F"][moved[0]]) >= F_s
