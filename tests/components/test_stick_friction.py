@@ -91,6 +91,34 @@ def test_a_latch_is_one_indicator_that_reads_its_own_mode():
     assert z.subs({m: -1, x: -0.4}) == pytest.approx(-0.9)
 
 
+def test_a_latch_switches_with_hysteresis_where_its_set_and_hold_expressions_cross_zero(
+        export):
+    """A relay on x = sin(w t): latched (+1) from the start while x >= -1/2, released when x
+    falls below -1/2 (w t = 7 pi / 6), latched again when x reaches +1/2 (w t = 2 pi + pi/6)."""
+    class Relay(Component):
+        w = Param(1.0, "rad/s", "angular frequency")
+
+        def setup(self):
+            self.x = self.variable("x", "1", "input")
+            self.y = self.variable("y", "1", "latched output")
+
+        def equations(self):
+            half = sp.Rational(1, 2)
+            return [Eq(self.x, sp.sin(self.w * self.time)),
+                    Eq(self.y, Latch(self.x - half, self.x + half))]
+    s = System("relay")
+    s.add(Relay("r"))
+    s.add_output("y", s["r"].y, unit="1")
+    res = hydromech.simulate(export(s), stop_time=9.0, output=["y", "r.x"],
+                             output_interval=1e-3, tolerance=1e-10)
+    t, y = res["time"], res["y"]
+    released = (t > 7 * np.pi / 6 + 1e-6) & (t < 2 * np.pi + np.pi / 6 - 1e-6)
+    latched = (t < 7 * np.pi / 6 - 1e-6) | (t > 2 * np.pi + np.pi / 6 + 1e-6)
+    assert np.all(y[released] == -1.0) and np.all(y[latched] == 1.0)
+    # the hysteresis: at x = 0 the output depends on the history, +1 at t = pi, -1 at t = 2 pi
+    assert y[np.argmin(np.abs(t - np.pi))] == 1.0 and y[np.argmin(np.abs(t - 2 * np.pi))] == -1.0
+
+
 @pytest.mark.parametrize("levels", [COULOMB, dict(F_s=5.0, F_c=2.0, F_v=0.0, c_v=50.0)],
                          ids=["coulomb", "stribeck"])
 def test_a_block_under_a_force_ramp_is_at_rest_until_the_force_reaches_F_s(export, levels):
@@ -112,14 +140,16 @@ def test_a_block_under_a_force_ramp_is_at_rest_until_the_force_reaches_F_s(expor
         assert x[-1] == pytest.approx(r * (1.0 - t_b) ** 3 / (6 * m), rel=1e-6)
 
 
+@pytest.mark.parametrize("fmi_type", ["CoSimulation", "ModelExchange"])
 @pytest.mark.parametrize("push", [0.0, 2.5])
-def test_a_sliding_block_stops_at_m_v0_over_F_and_then_stays_exactly_stuck(export, push):
+def test_a_sliding_block_stops_at_m_v0_over_F_and_then_stays_exactly_stuck(export, push,
+                                                                            fmi_type):
     m, v0 = 2.0, 0.5
     decel = COULOMB["F_c"] - push               # net force against the motion [N]
     t_stop, x_stop = m * v0 / decel, m * v0**2 / (2 * decel)          # 0.2 s, 0.05 m (push 0)
     fmu = export(pushed_block("slide", push, m=m, v0=v0, **COULOMB))
     res = hydromech.simulate(fmu, stop_time=2.0, output=["x", "v", "b.mode"],
-                             output_interval=1e-3, tolerance=1e-10)
+                             output_interval=1e-3, tolerance=1e-10, fmi_type=fmi_type)
     t, v, x = res["time"], res["v"], res["x"]
     moving = t < t_stop - 1e-6
     assert v[moving] == pytest.approx(v0 - decel / m * t[moving], abs=1e-8)
@@ -172,6 +202,8 @@ def test_a_mass_spring_with_coulomb_friction_loses_4_F_c_over_k_a_cycle_and_stop
         got = x[near].min() if n % 2 else x[near].max()
         assert got == pytest.approx(turns[n], abs=1e-7)
     assert turns[0] - turns[2] == pytest.approx(4 * F_c / k)
+    # at the four turning points outside the band it reverses at once, never stuck
+    assert np.all(res["b.mode"][t < 5 * half - 1e-6] != 0.0)
     stuck = t > 5 * half + 1e-6
     assert np.all(v[stuck] == 0.0) and np.all(res["b.mode"][stuck] == 0.0)
     assert np.all(x[stuck] == x[stuck][0]) and x[stuck][0] == pytest.approx(-0.005, abs=1e-7)
