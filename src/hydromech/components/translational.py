@@ -339,7 +339,7 @@ class MassWithStickFriction(Component):
     where v = 0, never from the sign of v.  Each sliding direction is a Latch (core.functions):
     forward latches when F - F_s >= 0 and holds while v + v_small >= 0, backward likewise
     mirrored, each blocked while the other holds, so at an event the modes settle in two or
-    three passes and never chatter.  Sticking is detected a little past v = 0 (at
+    three passes (a stop followed by a reversal: three).  Sticking is detected a little past v = 0 (at
     d v = -v_small, a velocity error the solver tolerates anyway) so that a block stopped and
     pushed on in the same direction does not read its own stop as a reversal; while stuck the
     integrator's velocity state u relaxes to 0 with the time constant tau_stick (invisible:
