@@ -337,15 +337,15 @@ class MassWithStickFriction(Component):
 
     with v = ds/dt [m/s], a = dv/dt [m/s2].  The direction comes from the force at breakaway,
     where v = 0, never from the sign of v.  Each sliding direction is a Latch (core.functions):
-    forward latches when F - F_s >= 0 and holds while v + v_small >= 0, backward likewise
-    mirrored, each blocked while the other holds, so at an event the modes settle in two or
-    three passes (a stop followed by a reversal: three).  Sticking is detected a little past v = 0 (at
-    d v = -v_small, a velocity error the solver tolerates anyway) so that a block stopped and
-    pushed on in the same direction does not read its own stop as a reversal; while stuck the
-    integrator's velocity state u relaxes to 0 with the time constant tau_stick (invisible:
-    v = 0 exactly) for the same reason.  Compared with the regularised StribeckFriction it
-    has no creep at rest and an exact breakaway, at the price of events at every stop and
-    breakaway.
+    forward latches when F - F_s >= 0 and holds while u + v_small >= 0 (u the velocity state),
+    backward mirrored, each blocked while the other holds; at an event the modes settle in two
+    or three passes (three at a reversal).  The margin v_small makes the hold true at breakaway
+    (u = 0) and right after a reversal (u = -d v_small), so a stop is detected a little past
+    v = 0, at d u = -v_small (the stop time late by v_small / |a|).  While stuck, u, left at
+    about -d v_small by the stop, relaxes to 0 with the time constant tau_stick (unseen: v = 0
+    exactly), so that a later breakaway in the same direction starts with its hold true.
+    Compared with the regularised StribeckFriction it has no creep at rest and an exact
+    breakaway, at the price of events at every stop and breakaway.
 
     Parameters:
         m [kg]            mass (> 0)
