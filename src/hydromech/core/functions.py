@@ -9,6 +9,10 @@ A table is identified by a hash of its content (x and y values, kind and name), 
 order tables were made in: the same model built twice in one process, whatever tables were
 made in between, holds the same ``Table(id, x)`` and so compiles to the same C and GUID.  The
 code generator numbers the tables a model uses itself (see codegen/tables.py).
+
+``Latch(set, hold)`` is a discrete mode with memory (+1 latched, -1 released): the compiler
+turns it into one event indicator that reads its own mode (compiler/events.py), the way a
+component states hysteresis or a sticking state (translational.MassWithStickFriction).
 """
 from __future__ import annotations
 
