@@ -54,6 +54,7 @@ BAND_CHANGE = 1.25          # refit when an improved model's band changes by thi
 SIGNAL_TO_NOISE = 10.0      # the fit band ends where the record's PSD nears its noise floor
 N_FIT = 4                   # candidates fitted after screening, per round
 CHAOS_Z = 3.0               # standard deviations of the chaos' own SSE spread a gain must pass
+SCREEN_LOGGED = 12          # best screened candidates the log lists, per round
 ALTERNATES = 2              # runners-up tried when the whole record rejects the round's best
 VERDICTS = ("consistent", "explained", "improved", "unexplained")
 
@@ -779,6 +780,8 @@ def _round(session, setup, ctx, model: _Model, allowed, tried, k, progress, log)
     order = sorted(cands, key=lambda c: (screened[c.key][0], c.complexity))
     to_fit = _to_fit([c for c in order if np.isfinite(screened[c.key][0])])
     t2 = _time.perf_counter()
+    log.append("  screened: " + ", ".join(
+        f"{c.key} {screened[c.key][0]:.4g}" for c in order[:SCREEN_LOGGED]))
     results = _fit(session, to_fit, variants, screened, progress)
     log.append(f"round {k}: time: compile {t1 - t0:.0f} s ({sum(1 for c in cands if c.build)} "
                f"models), screen {t2 - t1:.0f} s ({len(cands)}), fit "
