@@ -67,17 +67,22 @@ def pushed_block(name, F, regularised=False, **params):
 COULOMB = dict(F_s=5.0, F_c=5.0, F_v=0.0, c_v=0.0)
 
 
+class Relay(Component):
+    """A relay on x = sin(w t) [1]: y = Latch(x - 1/2, x + 1/2), latched from x >= -1/2 on
+    until x < -1/2, latched again at x >= 1/2."""
+    w = Param(1.0, "rad/s", "angular frequency")
+
+    def setup(self):
+        self.x = self.variable("x", "1", "input")
+        self.y = self.variable("y", "1", "latched output")
+
+    def equations(self):
+        half = sp.Rational(1, 2)
+        return [Eq(self.x, sp.sin(self.w * self.time)),
+                Eq(self.y, Latch(self.x - half, self.x + half))]
+
+
 def test_a_latch_is_one_indicator_that_reads_its_own_mode():
-    class Relay(Component):
-        w = Param(1.0, "rad/s", "angular frequency")
-
-        def setup(self):
-            self.x = self.variable("x", "1", "input")
-            self.y = self.variable("y", "1", "latched output")
-
-        def equations(self):
-            return [Eq(self.x, sp.sin(self.w * self.time)),
-                    Eq(self.y, Latch(self.x - sp.Rational(1, 2), self.x + sp.Rational(1, 2)))]
     s = System("relay")
     s.add(Relay("r"))
     model = s.compile()
@@ -95,17 +100,6 @@ def test_a_latch_switches_with_hysteresis_where_its_set_and_hold_expressions_cro
         export):
     """A relay on x = sin(w t): latched (+1) from the start while x >= -1/2, released when x
     falls below -1/2 (w t = 7 pi / 6), latched again when x reaches +1/2 (w t = 2 pi + pi/6)."""
-    class Relay(Component):
-        w = Param(1.0, "rad/s", "angular frequency")
-
-        def setup(self):
-            self.x = self.variable("x", "1", "input")
-            self.y = self.variable("y", "1", "latched output")
-
-        def equations(self):
-            half = sp.Rational(1, 2)
-            return [Eq(self.x, sp.sin(self.w * self.time)),
-                    Eq(self.y, Latch(self.x - half, self.x + half))]
     s = System("relay")
     s.add(Relay("r"))
     s.add_output("y", s["r"].y, unit="1")
