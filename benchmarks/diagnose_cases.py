@@ -15,8 +15,8 @@ import time
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "examples"))
 from demo_rig import build_rig  # noqa: E402
-from rig_recordings import (PROOF_CASES, fit_cell, improvement, make_recording,  # noqa: E402
-                            proof_truth, proof_verdict, top_answer)
+from rig_recordings import (PROOF_CASES, answered_truth, fit_cell, improvement,  # noqa: E402
+                            make_recording, proof_truth, proof_verdict, top_answer)
 
 import hydromech  # noqa: E402
 
@@ -37,10 +37,7 @@ def run_case(effect, work, T=8.0, friction=False, kind=None):
     dt = time.perf_counter() - t0
     ok, why = proof_verdict(effect, d, friction)
     got = d.missing[0].parameters.get(key) if (d.missing and key) else None
-    if (friction and d.missing and d.missing[0].component == "friction"
-            and effect.startswith("friction")):
-        from demo_rig import PARAMETERS       # a refit of the rig's own friction: totals
-        truth = truth + PARAMETERS["updated"]["F_c"]
+    truth = answered_truth(effect, truth, d, friction)   # a refit of the rig's friction: totals
     drop, excess = improvement(d)
     found = top_answer(d)
     return dict(effect=effect, kind=kind, found=found,

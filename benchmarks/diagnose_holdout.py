@@ -27,7 +27,8 @@ import time
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "examples"))
 from demo_rig import build_rig  # noqa: E402
 from hpu_rig import build_hpu_rig  # noqa: E402
-from rig_recordings import fit_cell, improvement, record, top_answer  # noqa: E402
+from rig_recordings import (answer_verdict, fit_cell, improvement, record,  # noqa: E402
+                            top_answer)
 
 import hydromech  # noqa: E402
 from hydromech.components import signal as sg  # noqa: E402
@@ -98,20 +99,6 @@ CASES = {
 }
 
 
-def verdict(effect, key, truth, ref, d) -> tuple[bool, float | None]:
-    """(pass, fitted principal parameter) of one diagnosis (module doc)."""
-    if effect == "none":
-        return not d.missing, None
-    if not d.missing:
-        return False, None
-    top = d.missing[0]
-    got = top.parameters.get(key)
-    if not isinstance(got, float):
-        return False, None
-    err = abs((got - ref) / (truth - ref) - 1) if ref is not None else abs(got / truth - 1)
-    return top.effect == effect and err <= 0.2 and improvement(d)[0] >= 5, got
-
-
 def run_case(name, work, T=8.0):
     """Record the truth of case ``name``, diagnose it with the model and the full library."""
     truth_of, model_of, kind, seed, effect, key, truth, ref = CASES[name]
@@ -128,7 +115,7 @@ def run_case(name, work, T=8.0):
     d = hydromech.diagnose(model_of(), rec, inputs=["reference"], outputs=CHANNELS,
                            workdir=os.path.join(work, name), progress=False)
     dt = time.perf_counter() - t0
-    ok, got = verdict(effect, key, truth, ref, d)
+    ok, _, got = answer_verdict(d, effect, key, truth, ref)
     found = top_answer(d, where=True)
     return dict(name=name, kind=kind, effect=effect, found=found, got=got, truth=truth,
                 drop=improvement(d)[0], verdict=d.verdict, time=dt, ok=ok,

@@ -196,31 +196,50 @@ def fit_cell(got, truth) -> str:
     return f"- / {truth:.4g}" if truth is not None else ""
 
 
-def proof_verdict(effect: str, diagnosis, friction: bool = False) -> tuple[bool, str]:
-    """Whether a diagnosis of the proof case passes: the top answer names the concealed
-    effect, its principal parameter lies within 20 % of the truth, and the most improved
-    channel's error drops at least 5x (friction-free: the NRMSE; friction on, where the
-    chatter floors the NRMSE: the excess over the irreducible error); for 'none', nothing
-    is reported.  friction: the rig's own Stribeck friction is on in truth and model, so a
-    refit of that friction (component 'friction') answers in total levels: its truth is the
-    concealed level plus the model's own Coulomb level."""
-    _, key, truth, ref, _ = proof_truth(effect)
+def answer_verdict(diagnosis, effect: str, key, truth, ref=None,
+                   friction: bool = False) -> tuple[bool, str, float | None]:
+    """(pass, why, fitted principal parameter) of a diagnosis of a concealed ``effect``: the
+    top answer names it, its parameter ``key`` lies within 20 % of ``truth`` (with a model
+    value ``ref``: the fitted deviation from ``ref`` within 20 % of the true one), and the
+    most improved channel's error drops at least 5x (the NRMSE; with ``friction``, where the
+    chatter floors the NRMSE, the excess over the irreducible error); for 'none', nothing is
+    reported."""
     d = diagnosis
     if effect == "none":
         return (not d.missing, "nothing reported" if not d.missing else
-                f"reported {d.missing[0].effect}")
+                f"reported {d.missing[0].effect}", None)
     if not d.missing:
-        return False, "nothing reported"
+        return False, "nothing reported", None
     top = d.missing[0]
     got = top.parameters.get(key)
-    if friction and top.component == "friction" and effect.startswith("friction"):
-        from demo_rig import PARAMETERS
-        truth = truth + PARAMETERS["updated"]["F_c"]
     drop, excess = improvement(d)
     if not isinstance(got, float):
-        return False, f"top answer {top.effect} has no {key}"
+        return False, f"top answer {top.effect} has no {key}", None
     err = abs((got - ref) / (truth - ref) - 1) if ref is not None else abs(got / truth - 1)
     shown = excess if friction else drop
     ok = top.effect == effect and err <= 0.2 and shown >= 5
     return ok, (f"{top.effect}, {key} {got:.4g} (truth {truth:.4g}), NRMSE drop {drop:.1f}x, "
-                f"excess drop {excess:.1f}x")
+                f"excess drop {excess:.1f}x"), got
+
+
+def answered_truth(effect: str, truth, diagnosis, friction: bool = False):
+    """The truth of a proof case's principal parameter (``truth``, from proof_truth) as the
+    diagnosis answers it: with the rig's own friction on (``friction``), a refit of that
+    friction (component 'friction') answers in total levels, so its truth is the concealed
+    level plus the model's own Coulomb level [N]."""
+    d = diagnosis
+    if (friction and d.missing and d.missing[0].component == "friction"
+            and effect.startswith("friction")):
+        from demo_rig import PARAMETERS
+        truth = truth + PARAMETERS["updated"]["F_c"]
+    return truth
+
+
+def proof_verdict(effect: str, diagnosis, friction: bool = False) -> tuple[bool, str]:
+    """Whether a diagnosis of the proof case passes: answer_verdict with the case's truth
+    as the diagnosis answers it (answered_truth); friction: the rig's own Stribeck friction
+    is on in truth and model."""
+    _, key, truth, ref, _ = proof_truth(effect)
+    truth = answered_truth(effect, truth, diagnosis, friction)
+    ok, why, _ = answer_verdict(diagnosis, effect, key, truth, ref, friction)
+    return ok, why

@@ -728,13 +728,14 @@ def command_paths(system: System, ctx: Context) -> list[tuple]:
     return out
 
 
-def feedback_paths(system: System, ctx: Context) -> list[tuple]:
+def feedback_paths(system: System, ctx: Context, command=None) -> list[tuple]:
     """Signal connections (driver, input) on a path from a physical component's signal output
     (a sensor) through signal blocks into a block of a command path (command_paths: the
     controller a recorded input drives): the measurement side of a closed loop, where a
     sampling, filtering or transmission latency sits.  A sensor whose signal reaches no
-    command path (a recorded output only) has none.  Only direct connections are returned."""
-    command = command_paths(system, ctx)
+    command path (a recorded output only) has none.  Only direct connections are returned.
+    command: command_paths(system, ctx) where the caller has it already."""
+    command = command_paths(system, ctx) if command is None else command
     loop_blocks = {c.owner for e in command for c in e if _is_signal_block(c.owner)}
     if not loop_blocks:
         return []
@@ -1046,7 +1047,7 @@ def command_path(system: System, ctx: Context) -> list[Candidate]:
     as a parameter is not offered."""
     lower, upper, x0 = dead_time_range(system, ctx)
     paths = command_paths(system, ctx)
-    feedback = feedback_paths(system, ctx)
+    feedback = feedback_paths(system, ctx, paths)
     on_path = {inp for _, inp in paths + feedback}
     units = tuple(sorted(set(ctx.units.values()))) or ("m", "N", "Pa", "")
     out = []
