@@ -301,6 +301,15 @@ def test_the_chaos_range_is_where_the_judged_error_stays_within_the_chaos_bar(mo
     flat = engine._chaos_range(setup, chaotic, c, r, [])["a"]
     assert flat["low_open"] and flat["high_open"]
     assert (flat["low"], flat["high"]) == pytest.approx((2.2 / 4, 2.2 * 4))
+    # a run that fails just beyond the range (an infinite judged error; measured on the real
+    # EMPS recording, where the parabola through it raised LinAlgError): that edge stays at
+    # the last value within the bar, the other side keeps its closed form
+    beyond = min(x for x in grid if x > max(inside))
+    monkeypatch.setattr(fitting, "sse", lambda p, x, mask: np.inf if x == beyond
+                        else S0 + A * np.log(x / x_best) ** 2)
+    failed = engine._chaos_range(setup, chaotic, c, r, [])["a"]
+    assert failed["high"] == pytest.approx(max(inside))
+    assert failed["low"] == pytest.approx(edges[0], rel=1e-9)
     # without chaos the Gauss-Newton uncertainty is the answer
     calm = SimpleNamespace(comp=SimpleNamespace(sse_jitter=0.0), problem=None)
     assert engine._chaos_range(setup, calm, c, r, []) == {}

@@ -947,13 +947,14 @@ def _chaos_range(setup: _Setup, new: _Model, c: Candidate, r: fitting.FitResult,
         # next one beyond: on the parabola (in ln x: the grid is geometric) through these two
         # and the next value further in, else on the chord.  A bowl is steep next to its
         # floor on this grid, so a chord would put the edge next to the scanned value and
-        # report a range far narrower than the bowl's
+        # report a range far narrower than the bowl's.  A failed run beyond (an infinite
+        # error) leaves the edge at the scanned value within: nothing fits is known past it
         if outside is None:
             return grid[inside]
         further = inside + (inside - outside)
         u_in, u_out = np.log(grid[inside]), np.log(grid[outside])
         s_in, s_out = sses[grid[inside]], sses[grid[outside]]
-        if 0 <= further < len(grid):
+        if 0 <= further < len(grid) and np.isfinite([s_in, s_out, sses[grid[further]]]).all():
             u3 = np.log(grid[further])
             q = np.polyfit([u_out, u_in, u3], [s_out, s_in, sses[grid[further]]], 2)
             roots = np.roots(q - np.array([0.0, 0.0, bar]))
@@ -961,7 +962,7 @@ def _chaos_range(setup: _Setup, new: _Model, c: Candidate, r: fitting.FitResult,
                   and min(u_in, u_out) <= u.real <= max(u_in, u_out)]
             if ok:
                 return float(np.exp(min(ok, key=lambda u: abs(u - u_in))))
-        t = (bar - s_in) / (s_out - s_in) if s_out > s_in else 0.0
+        t = (bar - s_in) / (s_out - s_in) if np.isfinite(s_out) and s_out > s_in else 0.0
         return float(np.exp(u_in + float(np.clip(t, 0.0, 1.0)) * (u_out - u_in)))
     x_lo = edge(lo, lo - 1 if lo > 0 else None)
     x_hi = edge(hi, hi + 1 if hi < len(grid) - 1 else None)
