@@ -173,14 +173,11 @@ def work_simulate(case, fmu, kinds, reps=2):
         hydromech.simulate(fmu, stop_time=SPAN, input=reference_input(1e-3),
                            output_interval=1e-3, output=["x_piston"], host=host)
         inst = host.fmu
-        stats = [ctypes.c_long() for _ in range(3)]
-        get = inst.dll.hm_get_stats
-        get.argtypes = [ctypes.c_void_p] + [ctypes.POINTER(ctypes.c_long)] * 3
-        get(inst.component, *[ctypes.byref(s) for s in stats])
+        stats = host.solver_stats()
         counts = (ctypes.c_long * max(len(kinds), 1))()
         inst.dll.hm_get_event_counts.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int]
         inst.dll.hm_get_event_counts(inst.component, counts, len(kinds))
-    out["steps"], out["rejected"], out["events"] = (s.value for s in stats)
+    out["steps"], out["rejected"], out["events"] = stats
     out["flips"] = {}
     for k, n in zip(kinds, counts):
         out["flips"][k] = out["flips"].get(k, 0) + int(n)
@@ -193,8 +190,6 @@ def work_multi(case, fmu, n, span, reps=1):
     references (simulate(fast=True): the run in one call), output every 1 ms: wall time
     (minimum of ``reps``), accepted and rejected steps, and the LU statistics
     (hm_get_lu_stats: sparse factorisations, and those redone densely)."""
-    import ctypes
-
     import numpy as np
 
     import hydromech
@@ -212,14 +207,9 @@ def work_multi(case, fmu, n, span, reps=1):
             hydromech.simulate(fmu, stop_time=span, input=inp, output_interval=1e-3,
                                output=["x_piston_1"], host=host, fast=True)
             wall = time.perf_counter() - t0
-            inst = host.fmu
-            st = [ctypes.c_long() for _ in range(5)]
-            inst.dll.hm_get_stats.argtypes = [ctypes.c_void_p] + [ctypes.POINTER(ctypes.c_long)] * 3
-            inst.dll.hm_get_stats(inst.component, *[ctypes.byref(x) for x in st[:3]])
-            inst.dll.hm_get_lu_stats.argtypes = [ctypes.c_void_p] + [ctypes.POINTER(ctypes.c_long)] * 2
-            inst.dll.hm_get_lu_stats(inst.component, *[ctypes.byref(x) for x in st[3:]])
+            st = host.solver_stats() + host.lu_stats()
         best = min(best, wall)
-    steps, rejected, events, lu_sparse, lu_fallback = (x.value for x in st)
+    steps, rejected, events, lu_sparse, lu_fallback = st
     return dict(case=case, span=span, wall=best, steps=steps, rejected=rejected, events=events,
                 lu_sparse=lu_sparse, lu_fallback=lu_fallback)
 

@@ -28,7 +28,6 @@ modelling difference, both at TIGHT); for the block, the error against the close
 from __future__ import annotations
 
 import argparse
-import ctypes
 import json
 import os
 import sys
@@ -107,11 +106,8 @@ def run(fmu, stop, inp, tol, out, dt):
         best = min(best, time.perf_counter() - t0)
     with FmuHost(fmu, "CoSimulation", name="stick_benchmark") as host:
         hydromech.simulate(fmu, host=host, **kw)
-        inst = host.fmu
-        stats = [ctypes.c_long() for _ in range(3)]
-        inst.dll.hm_get_stats.argtypes = [ctypes.c_void_p] + [ctypes.POINTER(ctypes.c_long)] * 3
-        inst.dll.hm_get_stats(inst.component, *[ctypes.byref(x) for x in stats])
-    return res, best, tuple(int(x.value) for x in stats)
+        stats = host.solver_stats()
+    return res, best, stats
 
 
 def measure(case, build, models, stop, inp, channels, dt, tmp):

@@ -221,3 +221,23 @@ def test_simulate_on_an_open_host_resets_it_between_runs(msd_fmu, own_tmp):
         with pytest.raises(ValueError, match="not ModelExchange"):
             hydromech.simulate(msd_fmu, stop_time=0.3, fmi_type="ModelExchange", host=host)
     assert not os.path.exists(folder) and os.listdir(own_tmp) == []
+
+
+def test_solver_counters_grow_with_a_run_and_the_tolerance(msd_fmu):
+    """hm_get_stats through the host: accepted steps grow with the simulated time and with a
+    tighter tolerance (an error-controlled method of order p takes ~ tol^(-1/p) steps), a
+    linear model has no events, and the dense 2x2 model never takes the sparse LU."""
+    def counts(tol, span):
+        with FmuHost(msd_fmu, name="counters") as host:
+            host.fmu.setupExperiment(tolerance=tol, startTime=0.0)
+            host.fmu.enterInitializationMode()
+            host.fmu.exitInitializationMode()
+            before = host.solver_stats()
+            host.run_table(np.linspace(0.0, span, 51), [vr_of(host, "x")], np.zeros((51, 1)))
+            return before, host.solver_stats(), host.lu_stats()
+    before, short, lu = counts(1e-6, 0.5)
+    _, long, _ = counts(1e-6, 2.0)
+    _, tight, _ = counts(1e-10, 0.5)
+    assert before == (0, 0, 0)
+    assert 0 < short[0] < long[0] and short[0] < tight[0]
+    assert short[2] == 0 and lu == (0, 0)

@@ -259,6 +259,30 @@ class FmuHost:
                               f"asked for new discrete states after {self.max_event_iterations} "
                               f"rounds of fmi2NewDiscreteStates (instance {self.name})")
 
+    def _counters(self, fn: str, n: int) -> tuple[int, ...]:
+        """The n counters a hydromech runtime's ``fn`` (int fn(instance, long *...)) reports
+        for this instance; SimulationError for an FMU without it, or when it refuses."""
+        f = getattr(self.fmu.dll, fn, None)
+        if f is None:
+            raise SimulationError(f"{self.file}: no {fn} (not a hydromech FMU)")
+        f.argtypes = [ctypes.c_void_p] + [ctypes.POINTER(ctypes.c_long)] * n
+        f.restype = ctypes.c_int
+        vals = [ctypes.c_long() for _ in range(n)]
+        if f(self.fmu.component, *[ctypes.byref(v) for v in vals]) != 0:
+            raise SimulationError(f"{self.file}: {fn} failed (instance {self.name})")
+        return tuple(int(v.value) for v in vals)
+
+    def solver_stats(self) -> tuple[int, int, int]:
+        """(accepted steps, rejected steps, events) of the Co-Simulation solver so far
+        (a hydromech FMU's hm_get_stats)."""
+        return self._counters("hm_get_stats", 3)
+
+    def lu_stats(self) -> tuple[int, int]:
+        """(factorisations of the iteration matrix made by the sparse LU, factorisations that
+        failed its pivot test and were redone by the dense LU) so far (a hydromech FMU's
+        hm_get_lu_stats; both 0 for a model without a sparse LU)."""
+        return self._counters("hm_get_lu_stats", 2)
+
     def table_stepper(self):
         """The FMU's ``hm_run_table`` (a hydromech FMU: every communication step in one call)
         with its C signature set, or None for another FMU."""
