@@ -310,6 +310,15 @@ def test_the_chaos_range_is_where_the_judged_error_stays_within_the_chaos_bar(mo
     failed = engine._chaos_range(setup, chaotic, c, r, [])["a"]
     assert failed["high"] == pytest.approx(max(inside))
     assert failed["low"] == pytest.approx(edges[0], rel=1e-9)
+    # a negative parameter (a level fitted below zero; the real EMPS recording): the same
+    # bowl mirrored, so the same range mirrored, where ln x was NaN and np.polyfit raised
+    monkeypatch.setattr(fitting, "sse", lambda p, x, mask: S0 + A * np.log(x / -x_best) ** 2)
+    c_neg = Candidate("parameter", "p", "p",
+                      [FitParam("p.a", -100.0, -0.01, -1.0, log=False, limit=(-1e3, 0.0))],
+                      None, c.translate)
+    neg = engine._chaos_range(setup, chaotic, c_neg,
+                              FitResult(c.key, {"p.a": -2.2}, S0, S0, {}, {"p.a": 1e-4}), [])
+    assert (neg["a"]["low"], neg["a"]["high"]) == pytest.approx((-high, -low), rel=1e-9)
     # without chaos the Gauss-Newton uncertainty is the answer
     calm = SimpleNamespace(comp=SimpleNamespace(sse_jitter=0.0), problem=None)
     assert engine._chaos_range(setup, calm, c, r, []) == {}

@@ -942,9 +942,19 @@ def _chaos_range(setup: _Setup, new: _Model, c: Candidate, r: fitting.FitResult,
     while hi < len(grid) - 1 and sses[grid[hi + 1]] <= bar:
         hi += 1
 
+    # the grid is geometric: a parabola in ln x, or in -ln(-x) for a negative parameter (the
+    # real EMPS recording's fit of a negative level made ln x NaN and np.polyfit raise)
+    sign = 1.0 if grid[0] > 0 else -1.0
+
+    def to_u(x):
+        return sign * np.log(sign * x)
+
+    def from_u(u):
+        return float(sign * np.exp(sign * u))
+
     def edge(inside, outside):
         # where the judged error crosses the bar between a scanned value within it and the
-        # next one beyond: on the parabola (in ln x: the grid is geometric) through these two
+        # next one beyond: on the parabola (in u: the grid is geometric) through these two
         # and the next value further in, else on the chord.  A bowl is steep next to its
         # floor on this grid, so a chord would put the edge next to the scanned value and
         # report a range far narrower than the bowl's.  A failed run beyond (an infinite
@@ -952,18 +962,18 @@ def _chaos_range(setup: _Setup, new: _Model, c: Candidate, r: fitting.FitResult,
         if outside is None:
             return grid[inside]
         further = inside + (inside - outside)
-        u_in, u_out = np.log(grid[inside]), np.log(grid[outside])
+        u_in, u_out = to_u(grid[inside]), to_u(grid[outside])
         s_in, s_out = sses[grid[inside]], sses[grid[outside]]
         if 0 <= further < len(grid) and np.isfinite([s_in, s_out, sses[grid[further]]]).all():
-            u3 = np.log(grid[further])
+            u3 = to_u(grid[further])
             q = np.polyfit([u_out, u_in, u3], [s_out, s_in, sses[grid[further]]], 2)
             roots = np.roots(q - np.array([0.0, 0.0, bar]))
             ok = [float(u.real) for u in roots if abs(u.imag) < 1e-12
                   and min(u_in, u_out) <= u.real <= max(u_in, u_out)]
             if ok:
-                return float(np.exp(min(ok, key=lambda u: abs(u - u_in))))
+                return from_u(min(ok, key=lambda u: abs(u - u_in)))
         t = (bar - s_in) / (s_out - s_in) if np.isfinite(s_out) and s_out > s_in else 0.0
-        return float(np.exp(u_in + float(np.clip(t, 0.0, 1.0)) * (u_out - u_in)))
+        return from_u(u_in + float(np.clip(t, 0.0, 1.0)) * (u_out - u_in))
     x_lo = edge(lo, lo - 1 if lo > 0 else None)
     x_hi = edge(hi, hi + 1 if hi < len(grid) - 1 else None)
 
