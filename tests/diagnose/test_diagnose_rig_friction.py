@@ -15,7 +15,10 @@ CHANNELS = ["x_piston", "F_loadcell", "p_A", "p_B"]
 #: effect -> (candidates offered, record length [s])
 CASES = {
     "none": (["friction", "leakage", "gain", "parameter"], 4.0),
-    "leakage": (["leakage", "valve_underlap"], 4.0),
+    # 8 s: on 4 s a valve underlap of a fifth of the land area fits the cross-piston
+    # leakage better through the chatter (judged SSE over three realisations 1502 against
+    # 1704); on 8 s the leakage is clear (2907 against 5262)
+    "leakage": (["leakage", "valve_underlap"], 8.0),
     # friction in parallel with the rig's own, stronger pushing out: the added friction and
     # the refit of the rig's friction compete (the full library: benchmarks/diagnose_cases.py)
     "friction_asymmetric": (["friction_asymmetric"], 4.0),

@@ -48,10 +48,12 @@ def test_the_bowl_scan_finds_the_floor_a_gradient_fit_stopped_short_of(monkeypat
     start = np.log(1.63)            # where the gradient fit stopped (factor 1.304 of 1.25)
     r = fitting._bowl_scan(problem, SPEC, stuck_fit(problem, SPEC, 1.63))
     got = np.log(r.values["valve.K_v"])
-    # the vertex of a least-squares parabola through 13 points over +-h, each scattered by
-    # SCATTER: its slope's standard error over 2 a
+    # the vertex of a least-squares parabola through the floor of 13 points over +-h (the
+    # lower half by error: |u| <= h / sqrt(2) where the bowl outweighs the scatter), each
+    # scattered by SCATTER: its slope's standard error over 2 a
     h = fitting.BOWL_WIDTHS[1]
     u = np.linspace(-h, h, fitting.BOWL_POINTS)
+    u = u[np.abs(u) <= h / np.sqrt(2)]
     vertex_sd = SCATTER / np.sqrt(np.sum(u**2)) / (2 * curvature)
     assert abs(got - TRUTH) < 4 * vertex_sd < 0.5 * abs(start - TRUTH)
     # its uncertainty is the bowl's, not the scatter's slope: about the vertex's spread
@@ -64,3 +66,26 @@ def test_without_a_bowl_the_fit_stays_where_it_was(monkeypatch):
     problem = chaotic_problem()
     r0 = stuck_fit(problem, SPEC, 1.63)
     assert fitting._bowl_scan(problem, SPEC, r0) is r0
+
+
+def test_a_bowl_with_one_steep_wall_is_fitted_on_its_floor(monkeypatch):
+    """A bowl is parabolic only near its floor: measured on the friction-on clamping-length
+    case (beam.f_scale over 0.75-1.37) one wall rose 5-8x more steeply than the other, and a
+    parabola through every scanned point put the vertex off the floor (0.939 where the floor
+    lay at 1.04-1.07).  Here the right wall is 25x steeper; the vertex must land where the
+    noise-free bowl is within one scatter of its floor."""
+    curvature, steep = 1.2e7, 25.0
+
+    def simulate(problem, values, stop=None, rtol=None):
+        u = np.log(values["valve.K_v"])
+        d = u - TRUTH
+        z = np.random.default_rng([3, int(round(u * 1e12)) % 2**32]).standard_normal()
+        s = FLOOR + curvature * d * d * (steep if d > 0 else 1.0) + SCATTER * z
+        return np.full((2 * N, 1), np.sqrt(max(s, 0.0) / N))
+    monkeypatch.setattr(fitting, "simulate", simulate)
+    problem = chaotic_problem()
+    for start in (1.5, 1.63, 2.0):      # stuck below, near and above the floor
+        r = fitting._bowl_scan(problem, SPEC, stuck_fit(problem, SPEC, start))
+        assert r.message == fitting.BOWL_MESSAGE
+        d = np.log(r.values["valve.K_v"]) - TRUTH
+        assert curvature * d * d * (steep if d > 0 else 1.0) < SCATTER, (start, d)

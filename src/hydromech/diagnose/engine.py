@@ -57,6 +57,9 @@ CHAOS_Z = 3.0               # standard deviations of the chaos' own SSE spread a
 SCREEN_LOGGED = 12          # best screened candidates the log lists, per round
 ALTERNATES = 2              # runners-up tried when the whole record rejects the round's best
 VERDICTS = ("consistent", "explained", "improved", "unexplained")
+#: solver-tolerance factors of the realisations of a chaotic model's chaos that calibrate it
+#: and that judge a fitted candidate (the first: the model's own run)
+REALISATIONS = (1.0, 0.1, 0.03)
 
 
 @dataclass
@@ -387,6 +390,9 @@ class _Comparison:
     chaos_full: np.ndarray      # per channel: full-band change with the solver tolerance [SI]
     raw: np.ndarray             # the model's raw simulation of the whole record
     sse_jitter: float = 0.0     # spread of the judged SSE over realisations of its chaos
+    #: the judged SSE of each realisation of its chaos (the runs at the solver tolerances of
+    #: REALISATIONS, the first the model's own); one value on a model without chaos
+    sse_runs: tuple = ()
     #: per channel: (band RMS, band dof, full-band dof) of the chaos (independent samples of
     #: the difference of two realisations: it is correlated over many samples)
     chaos_dof: tuple = ()
@@ -411,7 +417,7 @@ def _calibrate(setup: _Setup, problem: fitting.Problem, raw=None, values=None) -
     if raw is None:
         raise ModelError(f"{os.path.basename(problem.fmu)}: the model fails to simulate the "
                          "recording")
-    retuned = _run_raw(problem, values, rtol=(problem.rtol or 1e-6) * 0.1)
+    retuned = _run_raw(problem, values, rtol=(problem.rtol or 1e-6) * REALISATIONS[1])
     f_sig = _signal_bands(setup.data, setup.noise, dt)
     f_rep = _reproducible_band(raw, retuned, dt)
     f_c = float(np.clip(min(float(np.median(f_sig)), f_rep), min(3.0, 0.1 / dt), 0.4 / dt))
@@ -432,7 +438,7 @@ def _calibrate(setup: _Setup, problem: fitting.Problem, raw=None, values=None) -
     runs = [r for r in (raw, retuned) if r is not None]
     band_noise = setup.noise * (1 + NOISE_TOLERANCE) * np.sqrt(min(1.0, 2 * f_c * dt))
     if len(runs) == 2 and np.any(np.std(p.filt(retuned) - sim, axis=0) > 0.1 * band_noise):
-        third = _run_raw(problem, values, rtol=(problem.rtol or 1e-6) * 0.03)
+        third = _run_raw(problem, values, rtol=(problem.rtol or 1e-6) * REALISATIONS[2])
         runs += [third] if third is not None else []
     zeros = np.zeros(len(out))
     chaos, chaos_full = zeros, zeros
@@ -461,9 +467,10 @@ def _calibrate(setup: _Setup, problem: fitting.Problem, raw=None, values=None) -
     # a chaotic model's judged error changes from one realisation of its chaos to the next
     # (any perturbation, a tolerance or a 0.01 % parameter change, re-draws it): an effect
     # must pay more than that spread
-    jitter = (float(np.std([fitting.sse(p, r, setup.valid) for r in runs], ddof=1))
-              if len(runs) == 3 else 0.0)
-    return _Comparison(p, f_c, chaos_full, raw, jitter, chaos_dof)
+    sse_runs = tuple(fitting.sse(p, r, setup.valid) for r in runs)
+    jitter = float(np.std(sse_runs, ddof=1)) if len(runs) == 3 else 0.0
+    return _Comparison(p, f_c, chaos_full, raw, jitter, chaos_dof=chaos_dof,
+                       sse_runs=sse_runs if jitter > 0 else sse_runs[:1])
 
 
 # ---- step 3: is the model consistent with the recording? --------------------------------------
@@ -521,6 +528,11 @@ class _Model:
 
     def sse(self, mask) -> float:
         return fitting.sse(self.problem, self.comp.raw, mask)
+
+    def judged_sse(self) -> float:
+        """The judged SSE the search compares fits with: on a chaotic model the mean over
+        the realisations of its chaos that calibrated it (see _rejudged), else the one run's."""
+        return float(np.mean(self.comp.sse_runs))
 
 
 class _Session:
@@ -783,6 +795,8 @@ def _round(session, setup, ctx, model: _Model, allowed, tried, k, progress, log)
     log.append("  screened: " + ", ".join(
         f"{c.key} {screened[c.key][0]:.4g}" for c in order[:SCREEN_LOGGED]))
     results = _fit(session, to_fit, variants, screened, progress)
+    if model.comp.sse_jitter > 0:
+        results = _rejudged(session, to_fit, variants, screened, results, log)
     log.append(f"round {k}: time: compile {t1 - t0:.0f} s ({sum(1 for c in cands if c.build)} "
                f"models), screen {t2 - t1:.0f} s ({len(cands)}), fit "
                f"{_time.perf_counter() - t2:.0f} s ({len(to_fit)}, "
@@ -790,7 +804,7 @@ def _round(session, setup, ctx, model: _Model, allowed, tried, k, progress, log)
     n_valid = fitting.residuals(model.problem, model.comp.raw, setup.valid).size
     ratio = model.problem.n_eff_ratio
     choice = _choose(results, to_fit, n_valid, ratio, log)
-    sse_cur = model.sse(setup.valid)
+    sse_cur = model.judged_sse()
     rejected = [_effect(cc, rr, k, "") for rr, cc in choice.ranked]
     if choice.ranked:
         log.append("  judged SSE: " + ", ".join(
@@ -814,6 +828,30 @@ def _round(session, setup, ctx, model: _Model, allowed, tried, k, progress, log)
                     else "explains the judged blocks less well than "
                          f"{choice.queue[0][1].key}, which was rejected")
     return new, effect, lost + rejected
+
+
+def _rejudged(session, cands, variants, screened, results, log) -> dict:
+    """The fits of a round on a chaotic model, each judged by the mean over the realisations
+    of its chaos (REALISATIONS: the fit's own run and runs at tighter solver tolerances), as
+    the model they are compared with is (_Model.judged_sse).  One realisation's judged error
+    is the smooth misfit plus a draw of the chatter's phase: ranked by single draws the
+    round picks the luckiest draw, not the best physics (measured on the friction-on
+    leakage case, 4 s: underlap 1638 against leakage 2022, the acceptance bar through the
+    chaos 1665).  The mean's spread is the draw's over sqrt(len(REALISATIONS))."""
+    by_key = {c.key: c for c in cands}
+    keys = [k for k, r in results.items() if r.ok and np.isfinite(r.sse_valid)]
+    jobs = [(fitting.with_own_sigma(variants[k][1], screened[k][2]), results[k].values, f)
+            for k in keys for f in REALISATIONS[1:]]
+    sses = iter(session.pool.map(fitting.worker_realised, jobs, fitting.crashed_realised))
+    out = dict(results)
+    for k in keys:
+        draws = [results[k].sse_valid] + [next(sses) for _ in REALISATIONS[1:]]
+        if not np.all(np.isfinite(draws)):
+            continue                # a realisation that fails leaves the one judged run
+        out[k] = replace(results[k], sse_valid=float(np.mean(draws)))
+        log.append(f"  {by_key[k].key}: judged SSE over {len(draws)} realisations "
+                   + ", ".join(f"{x:.4g}" for x in draws) + f", mean {np.mean(draws):.4g}")
+    return out
 
 
 def _to_fit(order) -> list:

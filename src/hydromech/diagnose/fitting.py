@@ -379,6 +379,16 @@ def judged_valid(problem: Problem, values: dict):
             if own is not None else problem), full
 
 
+def realised_sse(problem: Problem, values: dict, factor: float) -> float:
+    """Judged SSE (valid blocks, whole record, as :func:`judged_valid` judges) of one more
+    realisation of a chaotic model's chaos at ``values``: the run at ``factor`` times the
+    problem's solver tolerance (a tolerance change re-draws the chatter's phase and leaves
+    the smooth response as it is).  inf for a failed run."""
+    p = replace(problem, rtol=(problem.rtol or 1e-6) * factor)
+    judged, full = judged_valid(p, values)
+    return sse(judged, full, problem.valid)
+
+
 #: how often a fit that ends on a bound is repeated with that bound moved out
 WIDENINGS = 2
 
@@ -457,18 +467,27 @@ def _result_at(problem: Problem, r: FitResult, values: dict, s_train: float, std
 #: parameter): the first as wide as :func:`_rescan`'s coarse scan, the second a third of it
 BOWL_POINTS = 13
 BOWL_WIDTHS = (0.3, 0.1)
+#: the fewest floor points a bowl's parabola is fitted through (three coefficients, three
+#: degrees of freedom left for the scatter about it)
+BOWL_MIN_POINTS = 6
 #: the message of a FitResult whose principal parameter is a bowl's vertex
 BOWL_MESSAGE = "vertex of the judged error's bowl through the chaos"
 
 
 def _bowl(xs, ss):
-    """(a, b, c) of the least-squares parabola s = a x^2 + b x + c through the points when
-    it is a bowl, its curvature a positive by more than two standard errors (from the
-    scatter about it); None when it is not, or the finite points are too few."""
+    """(a, b, c) of the least-squares parabola s = a x^2 + b x + c through the scanned
+    points of the bowl's floor when it is a bowl, its curvature a positive by more than two
+    standard errors (from the scatter about it); None when it is not, or the finite points
+    are too few.  The floor is the lower half of the finite points by judged error: a
+    parabola is the bowl's local (second-order) shape, and the walls beyond it are not
+    parabolic (measured on the friction-on clamping-length case, beam.f_scale: over
+    0.75-1.37 the error rose 5x more steeply on one side than the other, and the parabola
+    through all 14 points put the vertex at 0.939, where the scanned floor lay at 1.04-1.07)."""
     xs, ss = np.asarray(xs, float), np.asarray(ss, float)
     ok = np.isfinite(ss)
-    if ok.sum() < 6:
+    if ok.sum() < 2 * BOWL_MIN_POINTS:
         return None
+    ok &= ss <= np.median(ss[ok])
     q, cov = np.polyfit(xs[ok], ss[ok], 2, cov=True)
     return q if q[0] > 2.0 * np.sqrt(max(cov[0, 0], 0.0)) else None
 
@@ -499,7 +518,7 @@ def _bowl_scan(problem: Problem, cand, r: FitResult) -> FitResult:
         r_i, _ = judged_residual(problem, _values(cand, xi), stop, problem.train)
         return float(np.sum(r_i**2)) if r_i is not None else float("inf")
 
-    centre, first, vertex, evaluations = x[0], None, None, 0
+    centre, vertex, last, evaluations = x[0], None, None, 0
     for width in BOWL_WIDTHS:
         half = width if p0.log else width * (hi - lo)
         for u in np.linspace(max(lo, centre - half), min(hi, centre + half), BOWL_POINTS):
@@ -513,9 +532,9 @@ def _bowl_scan(problem: Problem, cand, r: FitResult) -> FitResult:
         v = -q[1] / (2 * q[0])
         if not centre - half <= v <= centre + half or not lo <= v <= hi:
             break                           # the floor lies beyond the scan: not resolved
-        first = q if first is None else first
-        vertex, centre, curvature = v, v, q[0]
-    if vertex is None or not np.polyval(first, vertex) < np.polyval(first, x[0]):
+        vertex, centre, curvature, last = v, v, q[0], q
+    # judged on the finest parabola (the coarse one's vertex is where the fine scan centred)
+    if vertex is None or not np.polyval(last, vertex) < np.polyval(last, x[0]):
         return r
     xv = x.copy()
     xv[0] = vertex
@@ -616,6 +635,16 @@ def worker_screen(args):
 def worker_fit(args):
     problem, cand, x0 = args
     return fit_within_limits(problem, cand, x0)
+
+
+def worker_realised(args):
+    problem, values, factor = args
+    return realised_sse(problem, values, factor)
+
+
+def crashed_realised(args):
+    """What a realisation whose worker died yields: a failed run."""
+    return float("inf")
 
 
 def worker_polish(args):
