@@ -216,6 +216,26 @@ def test_fits_within_the_chaos_bar_are_reported_as_alternatives():
     assert "judged error 100 here" in line and "parameter at d 150" in line
 
 
+def test_on_a_chaotic_model_every_candidate_the_screen_cannot_rank_is_fitted():
+    """The screened order beyond N_FIT: calm (bar 0), the N_FIT best with one of each effect
+    first; chaotic, also every candidate screened within the acceptance bar through the
+    chaos of the best (their order is the chaos' draw), none beyond it."""
+    from types import SimpleNamespace as C
+
+    from hydromech.diagnose import engine
+    order = [C(key=f"{e}:{i}", effect=e) for i, e in
+             enumerate(["parameter", "parameter", "play", "play", "gain", "mode", "parameter",
+                        "leakage"])]
+    sse = [100.0, 101.0, 102.0, 103.0, 104.0, 150.0, 160.0, 400.0]
+    screened = {c.key: (s, None, None) for c, s in zip(order, sse)}
+    calm = [c.key for c in engine._to_fit(order, screened)]
+    assert calm == ["parameter:0", "play:2", "gain:4", "mode:5"][:engine.N_FIT]
+    bar = engine._chaos_bar(20.0)                            # 84.9: up to 184.9
+    chaotic = [c.key for c in engine._to_fit(order, screened, bar)]
+    assert chaotic[:len(calm)] == calm
+    assert sorted(chaotic) == sorted(c.key for c in order[:7])
+
+
 def test_a_fit_on_the_physical_limit_of_its_effect_is_no_finding():
     """A parameter on a bound its range cannot be widened past (a mode's damping at its
     limit: no resonance left) takes the fit out of the ranking, whatever it explains; a bound

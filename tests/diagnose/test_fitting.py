@@ -20,15 +20,22 @@ def chaotic_problem():
                            np.ones(1), train, ~train & every, sigma=np.ones(1))
 
 
-def judged_error(u, curvature, seed=3):
-    """Bowl plus scatter: a new draw for every parameter value, a fixed seed."""
-    z = np.random.default_rng([seed, int(round(u * 1e12)) % 2**32]).standard_normal()
+def draw(seed, u, problem):
+    """The chaos' standard normal draw at parameter value u (ln) and the problem's solver
+    tolerance: a new realisation for every value and every tolerance, a fixed seed."""
+    tol = int(round(-np.log10(problem.rtol or 1e-6) * 1e6))
+    return np.random.default_rng([seed, int(round(u * 1e12)) % 2**32, tol]).standard_normal()
+
+
+def judged_error(u, curvature, problem, seed=3):
+    """Bowl plus scatter (see draw)."""
+    z = draw(seed, u, problem)
     return FLOOR + curvature * (u - TRUTH) ** 2 + SCATTER * z
 
 
 def install(monkeypatch, curvature):
     def simulate(problem, values, stop=None, rtol=None):
-        s = judged_error(np.log(values["valve.K_v"]), curvature)
+        s = judged_error(np.log(values["valve.K_v"]), curvature, problem)
         return np.full((2 * N, 1), np.sqrt(max(s, 0.0) / N))   # sum of squares s per half
     monkeypatch.setattr(fitting, "simulate", simulate)
 
@@ -79,7 +86,7 @@ def test_a_bowl_with_one_steep_wall_is_fitted_on_its_floor(monkeypatch):
     def simulate(problem, values, stop=None, rtol=None):
         u = np.log(values["valve.K_v"])
         d = u - TRUTH
-        z = np.random.default_rng([3, int(round(u * 1e12)) % 2**32]).standard_normal()
+        z = draw(3, u, problem)
         s = FLOOR + curvature * d * d * (steep if d > 0 else 1.0) + SCATTER * z
         return np.full((2 * N, 1), np.sqrt(max(s, 0.0) / N))
     monkeypatch.setattr(fitting, "simulate", simulate)
@@ -89,3 +96,30 @@ def test_a_bowl_with_one_steep_wall_is_fitted_on_its_floor(monkeypatch):
         assert r.message == fitting.BOWL_MESSAGE
         d = np.log(r.values["valve.K_v"]) - TRUTH
         assert curvature * d * d * (steep if d > 0 else 1.0) < SCATTER, (start, d)
+
+
+def test_a_floor_with_a_narrow_notch_is_fitted_in_the_notch(monkeypatch):
+    """A bowl's floor need not be a parabola: measured on the friction-on clamping-length
+    case (beam.f_scale), a shelf at 1.00-1.05 and a notch about 4 % wide at 1.065 where the
+    judged error falls to 0.4x the shelf's, the scatter a tenth of the notch's depth.  Here a
+    bowl of that curvature with a Gaussian notch 0.017 off its centre; the fit must land in
+    the notch (within half its width), where the error is below the shelf's."""
+    curvature, depth, width, scatter = 8e6, 2.4e4, 0.015, 2e3
+    notch = TRUTH + 0.017
+
+    def error(u, z=0.0):
+        return FLOOR + curvature * (u - TRUTH) ** 2 - depth * np.exp(-((u - notch) / width) ** 2) \
+            + scatter * z
+
+    def simulate(problem, values, stop=None, rtol=None):
+        u = np.log(values["valve.K_v"])
+        z = draw(5, u, problem)
+        return np.full((2 * N, 1), np.sqrt(max(error(u, z), 0.0) / N))
+    monkeypatch.setattr(fitting, "simulate", simulate)
+    problem = chaotic_problem()
+    for start in (1.6, 1.75 * 0.955, 2.2):
+        r = fitting._bowl_scan(problem, SPEC, stuck_fit(problem, SPEC, start))
+        assert r.message == fitting.BOWL_MESSAGE
+        got = np.log(r.values["valve.K_v"])
+        assert abs(got - notch) < width / 2, (start, got - notch)
+        assert error(got) < error(TRUTH) - depth / 2

@@ -59,7 +59,7 @@ ALTERNATES = 2              # runners-up tried when the whole record rejects the
 VERDICTS = ("consistent", "explained", "improved", "unexplained")
 #: solver-tolerance factors of the realisations of a chaotic model's chaos that calibrate it
 #: and that judge a fitted candidate (the first: the model's own run)
-REALISATIONS = (1.0, 0.1, 0.03)
+REALISATIONS = fitting.REALISATIONS
 
 
 @dataclass
@@ -790,7 +790,8 @@ def _round(session, setup, ctx, model: _Model, allowed, tried, k, progress, log)
     t1 = _time.perf_counter()
     screened = _screen(session, cands, variants, progress)
     order = sorted(cands, key=lambda c: (screened[c.key][0], c.complexity))
-    to_fit = _to_fit([c for c in order if np.isfinite(screened[c.key][0])])
+    to_fit = _to_fit([c for c in order if np.isfinite(screened[c.key][0])], screened,
+                     _chaos_bar(model.comp.sse_jitter))
     t2 = _time.perf_counter()
     log.append("  screened: " + ", ".join(
         f"{c.key} {screened[c.key][0]:.4g}" for c in order[:SCREEN_LOGGED]))
@@ -854,15 +855,25 @@ def _rejudged(session, cands, variants, screened, results, log) -> dict:
     return out
 
 
-def _to_fit(order) -> list:
-    """The N_FIT candidates to fit from the screened order: the best of each effect first
-    (an effect's look-alikes at neighbouring places screen alike, play at both sides of a
-    load cell, and would take the slots of other physics), then the rest in order."""
+def _to_fit(order, screened: dict, bar: float = 0.0) -> list:
+    """The candidates to fit from the screened order (``screened``: {key: (SSE, ...)}): the
+    N_FIT best, the best of each effect first (an effect's look-alikes at neighbouring places
+    screen alike, play at both sides of a load cell, and would take the slots of other
+    physics), then the rest in order.  On a chaotic model (``bar``: the acceptance bar
+    through its chaos, 0 without) the screen cannot rank the candidates whose screened error
+    lies within the bar of the best one, so each of them is fitted too (measured on the
+    friction-on clamping-length case: the 12 best within 2.94e4-3.47e4, the bar 6.0e3, the
+    true beam stiffness scale fifth, and the one slot a parameter refit had went to ctrl.K_i)."""
     seen, first, rest = set(), [], []
     for c in order:
         (rest if c.effect in seen else first).append(c)
         seen.add(c.effect)
-    return (first + rest)[:N_FIT]
+    out = (first + rest)[:N_FIT]
+    if bar > 0 and order:
+        best = screened[order[0].key][0]
+        chosen = {c.key for c in out}
+        out += [c for c in order if c.key not in chosen and screened[c.key][0] <= best + bar]
+    return out
 
 
 def _first_passing(queue, attempt):

@@ -470,6 +470,9 @@ BOWL_WIDTHS = (0.3, 0.1)
 #: the fewest floor points a bowl's parabola is fitted through (three coefficients, three
 #: degrees of freedom left for the scatter about it)
 BOWL_MIN_POINTS = 6
+#: solver-tolerance factors of the realisations of a chaotic model's chaos (each re-draws the
+#: chatter's phase): the diagnosis calibrates a model and judges a fit on their mean
+REALISATIONS = (1.0, 0.1, 0.03)
 #: the message of a FitResult whose principal parameter is a bowl's vertex
 BOWL_MESSAGE = "vertex of the judged error's bowl through the chaos"
 
@@ -492,6 +495,46 @@ def _bowl(xs, ss):
     return q if q[0] > 2.0 * np.sqrt(max(cov[0, 0], 0.0)) else None
 
 
+def _replicated(problem: Problem, cand, x, us, stop) -> list[list[float]]:
+    """The training SSE at each principal-parameter value of ``us`` (optimiser coordinates,
+    the other parameters as in ``x``), once per solver tolerance of REALISATIONS: each a
+    realisation of the chaos, so their mean is the bowl's and their spread the scatter's."""
+    out = []
+    for u in us:
+        xi = x.copy()
+        xi[0] = u
+        row = []
+        for f in REALISATIONS:
+            p = replace(problem, rtol=(problem.rtol or 1e-6) * f)
+            r_i, _ = judged_residual(p, _values(cand, xi), stop, problem.train)
+            row.append(float(np.sum(r_i**2)) if r_i is not None else float("inf"))
+        out.append(row)
+    return out
+
+
+def _floor_of(problem: Problem, cand, x, vertex, xs, ss, near, stop):
+    """The bowl's floor: its parabola's ``vertex``, unless one of the two lowest scanned
+    points of the span ``near`` is lower on the mean of REALISATIONS replicates by more than
+    twice the standard error of the difference (a floor need not be a parabola: measured on
+    the friction-on clamping-length case, beam.f_scale, a shelf at 1.00-1.05 and a notch
+    about 4 % wide at 1.065 where the judged error falls to 0.4x the shelf's; the floor's
+    parabola put the vertex on the shelf, at 1.047).  Replicates, not single draws: the
+    lowest of 13 single draws is the luckiest one.  Returns (value, runs made)."""
+    pts = sorted((ss[i], xs[i]) for i in near if np.isfinite(ss[i]))
+    step = np.median(np.diff(sorted({xs[i] for i in near}))) if len(near) > 2 else 0.0
+    lows = [u for _, u in pts if abs(u - vertex) > 0.5 * step][:2]
+    if not lows:
+        return vertex, 0
+    reps = np.array(_replicated(problem, cand, x, [vertex] + lows, stop))
+    if not np.all(np.isfinite(reps)):
+        return vertex, reps.size
+    mean, var = reps.mean(axis=1), reps.var(axis=1, ddof=1) / reps.shape[1]
+    k = int(np.argmin(mean))
+    if k and mean[0] - mean[k] > 2.0 * np.sqrt(var[0] + var[k]):
+        return lows[k - 1], reps.size
+    return vertex, reps.size
+
+
 def _bowl_scan(problem: Problem, cand, r: FitResult) -> FitResult:
     """On a chaotic problem the judged error is a smooth bowl plus the chaos' own scatter: a
     0.1 % parameter change re-draws the chatter and moves the error by about ``sse_jitter``,
@@ -499,7 +542,7 @@ def _bowl_scan(problem: Problem, cand, r: FitResult) -> FitResult:
     bowl's wall (measured on the friction-on driver-gain case: the fit stopped at a factor of
     1.304, judged SSE 8.0e4; scanned, the bowl's floor lies at 1.36-1.45, 1.5e4-4.2e4, the
     truth 1.4).  The principal parameter is scanned around the fit (BOWL_POINTS points over
-    each of BOWL_WIDTHS, the second centred on the first's vertex), a parabola is fitted to
+    each of BOWL_WIDTHS, each centred on the vertex before), a parabola is fitted to
     the scanned judged errors, and its vertex is taken when the parabola is a bowl (its
     curvature significant against the scatter about it) whose vertex lies within the scan
     and below the fit.  Where no bowl shows (a parameter the data leave open) the fit stays
@@ -527,15 +570,16 @@ def _bowl_scan(problem: Problem, cand, r: FitResult) -> FitResult:
             evaluations += 1
         near = [i for i, u in enumerate(xs) if abs(u - centre) <= half * (1 + 1e-9)]
         q = _bowl([xs[i] for i in near], [ss[i] for i in near])
-        if q is None:
-            break                           # no bowl within the span: keep what we have
-        v = -q[1] / (2 * q[0])
-        if not centre - half <= v <= centre + half or not lo <= v <= hi:
-            break                           # the floor lies beyond the scan: not resolved
+        v = -q[1] / (2 * q[0]) if q is not None else None
+        if q is None or not centre - half <= v <= centre + half or not lo <= v <= hi:
+            break                   # no bowl within the span, or its floor beyond it
         vertex, centre, curvature, last = v, v, q[0], q
     # judged on the finest parabola (the coarse one's vertex is where the fine scan centred)
     if vertex is None or not np.polyval(last, vertex) < np.polyval(last, x[0]):
         return r
+    # the finest span scanned (where the loop stopped) is the floor the vertex lies in
+    vertex, runs = _floor_of(problem, cand, x, vertex, xs, ss, near, stop)
+    evaluations += runs
     xv = x.copy()
     xv[0] = vertex
     s_train = judged(vertex)
