@@ -42,6 +42,7 @@ from .spectra import make_spectra, residual as band_residual
 from .recording import Recording, RecordingError, check_units, load_recording
 
 #: a candidate must remove this fraction of the judged error above the irreducible one
+#: (see _gain)
 MIN_GAIN = 0.25
 MAX_FIT_RATE = 1000.0       # Hz: the fit grid is the recording decimated to at most this rate
 N_BLOCKS = 6                # interleaved blocks over the whole record: even fit, odd judge
@@ -918,21 +919,38 @@ def _with(c: Candidate, values: dict, name: str, x: float) -> dict:
     return dict(values, **{name: x}, **{t: x for t, src in c.tie.items() if src == name})
 
 
+def _gain(sse_cur: float, sse_new: float, n_valid: int) -> float:
+    """The share of the judged error above the irreducible one that a fit removes (MIN_GAIN
+    asks for it).  Each judged residual is in units of the irreducible error (noise, chaos,
+    model tolerance), so a model right but for that error is judged about ``n_valid`` (the
+    number of judged residuals) and no model goes far below: measured on the friction-on
+    clamping-length case, 8 s, nominal 3.79e4 against about 1.6e4 irreducible, so the true
+    stiffness scale's 21 % cut of the whole was 37 % of what can be removed.  Where the
+    error is all irreducible on the whole (one channel failing the test), the share of
+    the whole."""
+    excess = sse_cur - n_valid
+    if excess > 0:
+        return (sse_cur - sse_new) / excess
+    return 1.0 - sse_new / sse_cur
+
+
 def _try(session, setup, model: _Model, choice: _Choice, r, c: Candidate, sse_cur, n_valid,
          ratio, variant, k, log, label="best"):
     """Ask the bars of one round of a fitted candidate: (new model, Effect, '') when it is
     accepted, else (None, Effect with its reason, 'gain' or 'whole record')."""
-    gain = 1 - r.sse_valid / sse_cur
+    gain = _gain(sse_cur, r.sse_valid, n_valid)
     crit_old = fitting.criterion(sse_cur, n_valid, 0, ratio)
     crit_new = fitting.criterion(r.sse_valid, n_valid, len(c.params) + c.complexity, ratio)
     log.append(f"round {k}: {label} {c.key} judged SSE {sse_cur:.4g} -> {r.sse_valid:.4g} "
-               f"(gain {gain:.1%}), criterion {crit_old:.1f} -> {crit_new:.1f}")
+               f"(gain {gain:.1%} of the error above the irreducible {n_valid}), "
+               f"criterion {crit_old:.1f} -> {crit_new:.1f}")
     chaos_bar = _chaos_bar(model.comp.sse_jitter)
     alts = _alternatives(choice, r, c, chaos_bar)
     effect = _effect(c, r, k)
     effect.alternatives = alts
     if gain < MIN_GAIN or crit_new >= crit_old or sse_cur - r.sse_valid <= chaos_bar:
-        effect.reason = (f"cuts the judged error by {gain:.0%} only (needs {MIN_GAIN:.0%})"
+        effect.reason = (f"cuts the judged error above the irreducible one by {gain:.0%} "
+                         f"only (needs {MIN_GAIN:.0%})"
                          if gain < MIN_GAIN else "does not pay for its parameters"
                          if crit_new >= crit_old else
                          f"its gain ({sse_cur - r.sse_valid:.4g}) is within what the model's "
