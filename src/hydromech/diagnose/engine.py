@@ -527,9 +527,6 @@ class _Model:
     def problem(self) -> fitting.Problem:
         return self.comp.problem
 
-    def sse(self, mask) -> float:
-        return fitting.sse(self.problem, self.comp.raw, mask)
-
     def judged_sse(self) -> float:
         """The judged SSE the search compares fits with: on a chaotic model the mean over
         the realisations of its chaos that calibrated it (see _rejudged), else the one run's."""

@@ -379,13 +379,18 @@ def judged_valid(problem: Problem, values: dict):
             if own is not None else problem), full
 
 
+def at_tolerance(problem: Problem, factor: float) -> Problem:
+    """The problem run at ``factor`` times its solver tolerance (the FMU's default 1e-6 when
+    it has none): another realisation of a chaotic model's chaos (a tolerance change
+    re-draws the chatter's phase and leaves the smooth response as it is)."""
+    return replace(problem, rtol=(problem.rtol or 1e-6) * factor)
+
+
 def realised_sse(problem: Problem, values: dict, factor: float) -> float:
     """Judged SSE (valid blocks, whole record, as :func:`judged_valid` judges) of one more
-    realisation of a chaotic model's chaos at ``values``: the run at ``factor`` times the
-    problem's solver tolerance (a tolerance change re-draws the chatter's phase and leaves
-    the smooth response as it is).  inf for a failed run."""
-    p = replace(problem, rtol=(problem.rtol or 1e-6) * factor)
-    judged, full = judged_valid(p, values)
+    realisation of a chaotic model's chaos at ``values``: the run at_tolerance ``factor``.
+    inf for a failed run."""
+    judged, full = judged_valid(at_tolerance(problem, factor), values)
     return sse(judged, full, problem.valid)
 
 
@@ -495,44 +500,41 @@ def _bowl(xs, ss):
     return q if q[0] > 2.0 * np.sqrt(max(cov[0, 0], 0.0)) else None
 
 
-def _replicated(problem: Problem, cand, x, us, stop) -> list[list[float]]:
-    """The training SSE at each principal-parameter value of ``us`` (optimiser coordinates,
-    the other parameters as in ``x``), once per solver tolerance of REALISATIONS: each a
-    realisation of the chaos, so their mean is the bowl's and their spread the scatter's."""
-    out = []
-    for u in us:
-        xi = x.copy()
-        xi[0] = u
-        row = []
-        for f in REALISATIONS:
-            p = replace(problem, rtol=(problem.rtol or 1e-6) * f)
-            r_i, _ = judged_residual(p, _values(cand, xi), stop, problem.train)
-            row.append(float(np.sum(r_i**2)) if r_i is not None else float("inf"))
-        out.append(row)
-    return out
+def _train_sse(problem: Problem, cand, x, u, stop) -> float:
+    """Training SSE (:func:`judged_residual`) with the principal parameter at ``u`` and the
+    others as in ``x`` (optimiser coordinates); inf for a failed run."""
+    xi = x.copy()
+    xi[0] = u
+    r_i, _ = judged_residual(problem, _values(cand, xi), stop, problem.train)
+    return float(np.sum(r_i**2)) if r_i is not None else float("inf")
 
 
-def _floor_of(problem: Problem, cand, x, vertex, xs, ss, near, stop):
-    """The bowl's floor: its parabola's ``vertex``, unless one of the two lowest scanned
-    points of the span ``near`` is lower on the mean of REALISATIONS replicates by more than
-    twice the standard error of the difference (a floor need not be a parabola: measured on
-    the friction-on clamping-length case, beam.f_scale, a shelf at 1.00-1.05 and a notch
-    about 4 % wide at 1.065 where the judged error falls to 0.4x the shelf's; the floor's
-    parabola put the vertex on the shelf, at 1.047).  Replicates, not single draws: the
-    lowest of 13 single draws is the luckiest one.  Returns (value, runs made)."""
+def _floor_of(problem: Problem, cand, x, vertex, s_vertex, xs, ss, near, stop):
+    """The bowl's floor: its parabola's ``vertex`` (training SSE ``s_vertex``), unless one
+    of the two lowest scanned points of the span ``near`` is lower on the mean of
+    REALISATIONS replicates (the scanned run and one at_tolerance each further factor) by
+    more than twice the standard error of the difference (a floor need not be a parabola:
+    measured on the friction-on clamping-length case, beam.f_scale, a shelf at 1.00-1.05
+    and a notch about 4 % wide at 1.065 where the judged error falls to 0.4x the shelf's;
+    the floor's parabola put the vertex on the shelf, at 1.047).  Replicates, not single
+    draws: the lowest of 13 single draws is the luckiest one.  Returns (value, its training
+    SSE at the problem's own tolerance, runs made)."""
     pts = sorted((ss[i], xs[i]) for i in near if np.isfinite(ss[i]))
     step = np.median(np.diff(sorted({xs[i] for i in near}))) if len(near) > 2 else 0.0
-    lows = [u for _, u in pts if abs(u - vertex) > 0.5 * step][:2]
+    lows = [(u, s) for s, u in pts if abs(u - vertex) > 0.5 * step][:2]
     if not lows:
-        return vertex, 0
-    reps = np.array(_replicated(problem, cand, x, [vertex] + lows, stop))
+        return vertex, s_vertex, 0
+    points = [(vertex, s_vertex)] + lows
+    reps = np.array([[s] + [_train_sse(at_tolerance(problem, f), cand, x, u, stop)
+                            for f in REALISATIONS[1:]] for u, s in points])
+    runs = len(points) * (len(REALISATIONS) - 1)
     if not np.all(np.isfinite(reps)):
-        return vertex, reps.size
+        return vertex, s_vertex, runs
     mean, var = reps.mean(axis=1), reps.var(axis=1, ddof=1) / reps.shape[1]
     k = int(np.argmin(mean))
     if k and mean[0] - mean[k] > 2.0 * np.sqrt(var[0] + var[k]):
-        return lows[k - 1], reps.size
-    return vertex, reps.size
+        return points[k][0], points[k][1], runs
+    return vertex, s_vertex, runs
 
 
 def _bowl_scan(problem: Problem, cand, r: FitResult) -> FitResult:
@@ -556,10 +558,7 @@ def _bowl_scan(problem: Problem, cand, r: FitResult) -> FitResult:
     xs, ss = [x[0]], [r.sse_train]
 
     def judged(u):
-        xi = x.copy()
-        xi[0] = u
-        r_i, _ = judged_residual(problem, _values(cand, xi), stop, problem.train)
-        return float(np.sum(r_i**2)) if r_i is not None else float("inf")
+        return _train_sse(problem, cand, x, u, stop)
 
     centre, vertex, last, evaluations = x[0], None, None, 0
     for width in BOWL_WIDTHS:
@@ -578,11 +577,11 @@ def _bowl_scan(problem: Problem, cand, r: FitResult) -> FitResult:
     if vertex is None or not np.polyval(last, vertex) < np.polyval(last, x[0]):
         return r
     # the finest span scanned (where the loop stopped) is the floor the vertex lies in
-    vertex, runs = _floor_of(problem, cand, x, vertex, xs, ss, near, stop)
+    vertex, s_train, runs = _floor_of(problem, cand, x, vertex, judged(vertex), xs, ss, near,
+                                      stop)
     evaluations += runs
     xv = x.copy()
     xv[0] = vertex
-    s_train = judged(vertex)
     std = dict(r.std)
     n_train = int(problem.train.sum()) * len(problem.outputs)
     dof = max(n_train * problem.n_eff_ratio - len(x), 1.0)
