@@ -20,7 +20,7 @@ import sympy as sp
 
 from hydromech import REQUIRED, Component, Option, System
 from hydromech.components import hydraulic as hy
-from hydromech.components import signal as sg
+from hydromech.components.assemblies import Actuator
 from hydromech.components import structure as st
 from hydromech.components import translational as tr
 
@@ -98,80 +98,46 @@ def build_rig(params: str | dict = "updated", *, interface: str = "rigid", frict
                      f"friction {'stick' if stick else 'on' if friction else 'off'}")
     ref = s.add_input("reference", unit="V", description="controller reference")
 
-    # hydraulics: supply, tank, servo valve, cylinder (RIG_SPEC §3)
+    # supply and tank (RIG_SPEC §3); the actuator (valve, cylinder, rod with its friction,
+    # load cell, controller) is the library's assembly, extended so that its parts keep the
+    # rig's names: valve, cyl, friction, rod, loadcell, ctrl, ...
     supply = s.add(hy.PressureSource("supply", p=p["P_s"]))
     tank = s.add(hy.Tank("tank", p=0.0))
-    valve = s.add(hy.ServoValve4Way("valve", A_port=p["A_port"], C_d=p["C_d"], rho=p["rho"],
-                                    f_v=p["f_v"], D_v=p["D_v"], K_v=p["K_v"]))
-    cyl = s.add(hy.DoubleActingCylinder("cyl", p_A0=p["P_s"] / 2, p_B0=p["P_s"] / 2,
-                                        A_p=p["A_p"], V_0=p["V_0"], E=p["E"], S=p["S"]))
-    s.connect(supply.port, valve.port_P)
-    s.connect(tank.port, valve.port_T)
-    s.connect(valve.port_A, cyl.port_A)
-    s.connect(valve.port_B, cyl.port_B)
-
-    # rod: friction against the housing, load cell towards the structure
-    housing = s.add(tr.Fixed("housing"))
-    loadcell = s.add(tr.ForceSensor("loadcell"))
-    s.connect(cyl.flange, loadcell.flange_a)
-    if friction == "viscous":      # friction linearised to its viscous part (RIG_SPEC §4)
-        fric = s.add(tr.Damper("friction", d=p["F_v"]))
-    elif friction and not stick:
-        fric = s.add(tr.StribeckFriction("friction", F_s=p["F_s"], F_c=p["F_c"], F_v=p["F_v"],
-                                         c_v=p["c_v"], v_th=p["v_th"]))
-    if friction and not stick:
-        s.connect(housing.flange, fric.flange_a)
-        s.connect(fric.flange_b, cyl.flange)
+    act = s.extend(Actuator(
+        "actuator",
+        valve_params=dict(A_port=p["A_port"], C_d=p["C_d"], rho=p["rho"], f_v=p["f_v"],
+                          D_v=p["D_v"], K_v=p["K_v"]),
+        cylinder_params=dict(p_A0=p["P_s"] / 2, p_B0=p["P_s"] / 2, A_p=p["A_p"],
+                             V_0=p["V_0"], E=p["E"], S=p["S"]),
+        friction="stick" if stick else "viscous" if friction == "viscous"
+        else "stribeck" if friction else "none",
+        friction_params=dict(F_s=p["F_s"], F_c=p["F_c"], F_v=p["F_v"], c_v=p["c_v"],
+                             v_th=p["v_th"]),
+        # RIG_SPEC lumps m_act on the tip before the modal analysis; the rod stays a body of
+        # its own on the actuator side of the load cell, which then reads the force on the
+        # structure alone (the beam's m_basis takes the rod's inertia out of the tip force)
+        m_rod=p["m_act"], control=control,
+        controller_params=dict(K_p=gains[0], K_i=gains[1], K_d=gains[2]),
+        K_sx=p["K_sx"], K_sf=p["K_sf"]))
+    s.connect(supply.port, act.port_P)
+    s.connect(tank.port, act.port_T)
 
     beam_args = dict(L=p["L"], E_b=p["E_b"], I=p["I"], rho_b=p["rho_b"], A_b=p["A_b"],
                      n_el=int(p["n_el"]), n_modes=int(p["n_modes"]), zeta=p["zeta_b"])
     if interface == "rigid":
-        # RIG_SPEC lumps m_act on the tip before the modal analysis; the rod stays a body of
-        # its own on the actuator side of the load cell, which then reads the force on the
-        # structure alone (the beam's m_basis takes the rod's inertia out of the tip force)
-        rod = s.add(_rod(p, stick))
         beam = s.add(st.EulerBernoulliBeam("beam", m_tip=p["m_tip"], m_basis=p["m_act"],
                                            **beam_args))
-        s.connect(cyl.flange, rod.flange_a if stick else rod.flange)
-        s.connect(loadcell.flange_b, beam.tip)
-        force_signal = loadcell.y
+        s.connect(act.flange, beam.tip)
     else:
-        rod = s.add(_rod(p, stick))
         play = s.add(tr.Play("play", g=p["g"], K=p["K_is"], D=p["D_is"]))
         beam = s.add(st.EulerBernoulliBeam("beam", m_tip=p["m_tip"], **beam_args))
-        s.connect(cyl.flange, rod.flange_a if stick else rod.flange)
-        s.connect(loadcell.flange_b, play.flange_a)
+        s.connect(act.flange, play.flange_a)
         s.connect(play.flange_b, beam.tip)
-        force_signal = loadcell.y
-
     # controller: e = reference - sensor gain * feedback, u_valve = H(s) e (RIG_SPEC §3);
     # open loop: the reference is the valve command itself
-    if control == "open":
-        s.connect(ref, valve.u)
-        return _add_channels(s, ref, valve, cyl, force_signal)
-    ctrl = s.add(sg.ThesisController("ctrl", error_input=False, K_p=gains[0], K_i=gains[1],
-                                     K_d=gains[2]))
-    if control == "position":
-        pos = s.add(tr.PositionSensor("pos_sensor"))
-        s.connect(pos.flange, cyl.flange)
-        k_fb = s.add(sg.Gain("K_sx", k=p["K_sx"]))
-        s.connect(pos.y, k_fb.u)
-    else:
-        k_fb = s.add(sg.Gain("K_sf", k=p["K_sf"]))
-        s.connect(force_signal, k_fb.u)
-    s.connect(k_fb.y, ctrl.u_m)
-    s.connect(ref, ctrl.u_s)
-    s.connect(ctrl.y, valve.u)
-    return _add_channels(s, ctrl.y, valve, cyl, force_signal)
-
-
-def _rod(p, stick):
-    """The actuator rod: a Mass, or with friction='stick' a MassWithStickFriction carrying the
-    rig's Stribeck levels (the friction is then part of the rod, not a separate element)."""
-    if stick:
-        return tr.MassWithStickFriction("rod", m=p["m_act"], F_s=p["F_s"], F_c=p["F_c"],
-                                        F_v=p["F_v"], c_v=p["c_v"])
-    return tr.Mass("rod", m=p["m_act"])
+    s.connect(ref, act.reference)
+    return _add_channels(s, ref if control == "open" else act.command, s["valve"], s["cyl"],
+                         act.force)
 
 
 def _add_channels(s, command, valve, cyl, force_signal):

@@ -1,6 +1,6 @@
 """A multi-actuator rig for scale tests: N copies of the demonstration rig's actuator (servo
 valve, cylinder, Stribeck friction, load cell, position controller; RIG_SPEC §3, updated
-values) pushing at N points of one flexible structure.
+values; the library's Actuator assembly) pushing at N points of one flexible structure.
 
 The structure is a steel beam of the demonstration rig's section, clamped at both ends, N bays
 of the rig's beam length L long, with actuator k attached at the middle of bay k.  Its FE
@@ -24,9 +24,8 @@ import sympy as sp
 
 from hydromech import System, der
 from hydromech.components import hydraulic as hy
-from hydromech.components import signal as sg
 from hydromech.components import structure as st
-from hydromech.components import translational as tr
+from hydromech.components.assemblies import Actuator
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from demo_rig import GAINS, PARAMETERS, RealExpression  # noqa: E402
@@ -51,43 +50,34 @@ def bridge_matrices(n_bays: int, p: dict, masses) -> tuple[np.ndarray, np.ndarra
 
 
 def add_actuator(s: System, k: int, p: dict, gains, supply, tank, flange, accel) -> None:
-    """Actuator k (valve, cylinder, friction, load cell, position controller) between the
-    shared supply/tank and the structure's ``flange``; ``accel``: that flange's acceleration
-    as (coefficient, modal acceleration) pairs, for the rod's inertia m_act x'' that the
-    load-cell force excludes (the rod mass is lumped into the structure)."""
+    """Actuator k, the library's Actuator assembly ``actuator_k`` (valve, cylinder,
+    friction, load cell, position controller; its parts named ``actuator_k.valve``, ...),
+    between the shared supply/tank and the structure's ``flange``; ``accel``: that flange's
+    acceleration as (coefficient, modal acceleration) pairs, for the rod's inertia m_act x''
+    that the load-cell force excludes (the rod mass is lumped into the structure, so the
+    assembly has no rod body of its own)."""
     ref = s.add_input(f"reference_{k}", unit="V", description=f"reference of actuator {k}")
-    valve = s.add(hy.ServoValve4Way(f"valve_{k}", A_port=p["A_port"], C_d=p["C_d"],
-                                    rho=p["rho"], f_v=p["f_v"], D_v=p["D_v"], K_v=p["K_v"]))
-    cyl = s.add(hy.DoubleActingCylinder(f"cyl_{k}", p_A0=p["P_s"] / 2, p_B0=p["P_s"] / 2,
-                                        A_p=p["A_p"], V_0=p["V_0"], E=p["E"], S=p["S"]))
-    s.connect(supply.port, valve.port_P)
-    s.connect(tank.port, valve.port_T)
-    s.connect(valve.port_A, cyl.port_A)
-    s.connect(valve.port_B, cyl.port_B)
-    housing = s.add(tr.Fixed(f"housing_{k}"))
-    fric = s.add(tr.StribeckFriction(f"friction_{k}", F_s=p["F_s"], F_c=p["F_c"],
-                                     F_v=p["F_v"], c_v=p["c_v"], v_th=p["v_th"]))
-    loadcell = s.add(tr.ForceSensor(f"loadcell_{k}"))
-    s.connect(housing.flange, fric.flange_a)
-    s.connect(fric.flange_b, cyl.flange)
-    s.connect(cyl.flange, loadcell.flange_a)
-    s.connect(loadcell.flange_b, flange)
+    act = s.add(Actuator(
+        f"actuator_{k}",
+        valve_params=dict(A_port=p["A_port"], C_d=p["C_d"], rho=p["rho"], f_v=p["f_v"],
+                          D_v=p["D_v"], K_v=p["K_v"]),
+        cylinder_params=dict(p_A0=p["P_s"] / 2, p_B0=p["P_s"] / 2, A_p=p["A_p"],
+                             V_0=p["V_0"], E=p["E"], S=p["S"]),
+        friction="stribeck", friction_params=dict(F_s=p["F_s"], F_c=p["F_c"], F_v=p["F_v"],
+                                                  c_v=p["c_v"], v_th=p["v_th"]),
+        control="position", controller_params=dict(K_p=gains[0], K_i=gains[1], K_d=gains[2]),
+        K_sx=p["K_sx"]))
+    s.connect(supply.port, act.port_P)
+    s.connect(tank.port, act.port_T)
+    s.connect(act.flange, flange)
+    s.connect(ref, act.reference)
     # F_loadcell = F_tip - m_act x'', built as one sum: sympy rebuilds a sum term by term
     # for every + or -, which for 2N modes and N actuators adds up
-    F_lc = s.add(RealExpression(f"F_lc_{k}", sp.Add(loadcell.y.v, *[
+    F_lc = s.add(RealExpression(f"F_lc_{k}", sp.Add(act.force.v, *[
         float(-p["m_act"] * c) * a for c, a in accel]), "N"))
 
-    ctrl = s.add(sg.ThesisController(f"ctrl_{k}", error_input=False, K_p=gains[0],
-                                     K_i=gains[1], K_d=gains[2]))
-    pos = s.add(tr.PositionSensor(f"pos_sensor_{k}"))
-    k_fb = s.add(sg.Gain(f"K_sx_{k}", k=p["K_sx"]))
-    s.connect(pos.flange, cyl.flange)
-    s.connect(pos.y, k_fb.u)
-    s.connect(k_fb.y, ctrl.u_m)
-    s.connect(ref, ctrl.u_s)
-    s.connect(ctrl.y, valve.u)
-
-    s.add_output(f"u_valve_{k}", ctrl.y.v, unit="V", description=f"valve input {k}")
+    cyl = s[f"actuator_{k}.cyl"]
+    s.add_output(f"u_valve_{k}", act.command.v, unit="V", description=f"valve input {k}")
     s.add_output(f"x_piston_{k}", cyl.x, unit="m", description=f"piston position {k}")
     s.add_output(f"F_loadcell_{k}", F_lc.y.v, unit="N", nominal=1e3,
                  description=f"load-cell force {k}, positive pushing the structure")

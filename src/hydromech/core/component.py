@@ -79,6 +79,9 @@ class Component:
     _prefix = ""
     _parent = None
     _system = None
+    #: True for a composite a System extends (System.extend): its sub-components are named
+    #: as the System's own ("valve", not "actuator.valve"), as a Modelica ``extends`` clause does
+    _extends = False
     children = types.MappingProxyType({})
     exposed = types.MappingProxyType({})
     inner_connections = ()
@@ -208,7 +211,7 @@ class Component:
             self.params[pname] = info
             setattr(self, pname, info.symbol)
         # components built inside setup() are this one's sub-components: named under it
-        token = _PREFIX.set(self.name + ".")
+        token = _PREFIX.set(self._prefix if self._extends else self.name + ".")
         outer = _ENCLOSING.set(_ENCLOSING.get() + (self,))
         try:
             self.setup()
@@ -416,10 +419,11 @@ class Component:
         if local in self.ports or local in self.exposed:
             raise ModelError(f"{where}: '{local}' is the name of one of its ports; a "
                              "sub-component needs another name")
-        if component.name != f"{self.name}.{local}":
+        full = self._prefix + local if self._extends else f"{self.name}.{local}"
+        if component.name != full:
             raise ModelError(f"{where}: '{component.name}' was built outside its setup(); "
                              f"build sub-components inside setup(), so that their variables "
-                             f"are named '{self.name}.{local}.*'")
+                             f"are named '{full}.*'")
         component._parent = self
         self.children[local] = component
         return component

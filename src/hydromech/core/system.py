@@ -100,6 +100,28 @@ class System:
                 self.connections.extend(c.inner_connections)
         return component
 
+    def extend(self, component: Component) -> Component:
+        """Add composite ``component`` as a Modelica ``extends`` clause takes in a base class: its
+        sub-components become components of this system under their own names (``valve``,
+        ``valve.K_v``; :meth:`add` names them ``actuator.valve``, ``actuator.valve.K_v``),
+        and its exposed ports are reached through it as after :meth:`add`
+        (``actuator.port_P``).  A builder that wired the parts by hand keeps every name
+        (FMU variables, start values, diagnosis candidates) when it switches to the
+        composite.  The composite is built again in place for it; it must not be in a
+        system or composite yet.  Returns it."""
+        if not isinstance(component, Component) or not component.children:
+            raise ModelError(f"system '{self.name}': extend() takes a composite (a component "
+                             f"with sub-components), got {component!r}; add() a plain one")
+        if component._parent is not None or component._system is not None:
+            raise ModelError(f"system '{self.name}': cannot extend by '{component.name}': it "
+                             "is already part of a system or composite")
+        if "." in component.name:
+            raise ModelError(f"system '{self.name}': cannot extend by '{component.name}': "
+                             "only a top-level composite can be extended")
+        component._extends = True
+        component._rebuild(getattr(self, "fluid", None))
+        return self.add(component)
+
     def __getitem__(self, name: str) -> Component:
         """The component of full name ``name`` ("cyl" or "cyl.chamber")."""
         try:
