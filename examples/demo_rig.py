@@ -103,22 +103,13 @@ def build_rig(params: str | dict = "updated", *, interface: str = "rigid", frict
     # rig's names: valve, cyl, friction, rod, loadcell, ctrl, ...
     supply = s.add(hy.PressureSource("supply", p=p["P_s"]))
     tank = s.add(hy.Tank("tank", p=0.0))
-    act = s.extend(Actuator(
-        "actuator",
-        valve_params=dict(A_port=p["A_port"], C_d=p["C_d"], rho=p["rho"], f_v=p["f_v"],
-                          D_v=p["D_v"], K_v=p["K_v"]),
-        cylinder_params=dict(p_A0=p["P_s"] / 2, p_B0=p["P_s"] / 2, A_p=p["A_p"],
-                             V_0=p["V_0"], E=p["E"], S=p["S"]),
+    # RIG_SPEC lumps m_act on the tip before the modal analysis; the rod stays a body of its
+    # own on the actuator side of the load cell, which then reads the force on the structure
+    # alone (the beam's m_basis takes the rod's inertia out of the tip force)
+    act = s.extend(Actuator("actuator", **actuator_options(
+        p, gains, m_rod=p["m_act"], control=control, K_sf=p["K_sf"],
         friction="stick" if stick else "viscous" if friction == "viscous"
-        else "stribeck" if friction else "none",
-        friction_params=dict(F_s=p["F_s"], F_c=p["F_c"], F_v=p["F_v"], c_v=p["c_v"],
-                             v_th=p["v_th"]),
-        # RIG_SPEC lumps m_act on the tip before the modal analysis; the rod stays a body of
-        # its own on the actuator side of the load cell, which then reads the force on the
-        # structure alone (the beam's m_basis takes the rod's inertia out of the tip force)
-        m_rod=p["m_act"], control=control,
-        controller_params=dict(K_p=gains[0], K_i=gains[1], K_d=gains[2]),
-        K_sx=p["K_sx"], K_sf=p["K_sf"]))
+        else "stribeck" if friction else "none")))
     s.connect(supply.port, act.port_P)
     s.connect(tank.port, act.port_T)
 
@@ -138,6 +129,22 @@ def build_rig(params: str | dict = "updated", *, interface: str = "rigid", frict
     s.connect(ref, act.reference)
     return _add_channels(s, ref if control == "open" else act.command, s["valve"], s["cyl"],
                          act.force)
+
+
+def actuator_options(p: dict, gains, **options) -> dict:
+    """The keywords of an ``assemblies.Actuator`` for the RIG_SPEC §2 values ``p`` (as in
+    PARAMETERS: valve, cylinder at P_s/2 in both chambers, Stribeck friction levels, K_sx
+    [V/m]) and the controller ``gains`` (K_p, K_i, K_d); ``options``: the Actuator's other
+    options (friction, m_rod [kg], control, K_sf [V/N], ...), which win."""
+    return dict(
+        valve_params=dict(A_port=p["A_port"], C_d=p["C_d"], rho=p["rho"], f_v=p["f_v"],
+                          D_v=p["D_v"], K_v=p["K_v"]),
+        cylinder_params=dict(p_A0=p["P_s"] / 2, p_B0=p["P_s"] / 2, A_p=p["A_p"],
+                             V_0=p["V_0"], E=p["E"], S=p["S"]),
+        friction_params=dict(F_s=p["F_s"], F_c=p["F_c"], F_v=p["F_v"], c_v=p["c_v"],
+                             v_th=p["v_th"]),
+        controller_params=dict(K_p=gains[0], K_i=gains[1], K_d=gains[2]),
+        K_sx=p["K_sx"], **options)
 
 
 def _add_channels(s, command, valve, cyl, force_signal):

@@ -28,7 +28,7 @@ from hydromech.components import structure as st
 from hydromech.components.assemblies import Actuator
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from demo_rig import GAINS, PARAMETERS, RealExpression  # noqa: E402
+from demo_rig import GAINS, PARAMETERS, RealExpression, actuator_options  # noqa: E402
 
 ELEMENTS_PER_BAY = 8
 
@@ -57,16 +57,7 @@ def add_actuator(s: System, k: int, p: dict, gains, supply, tank, flange, accel)
     that the load-cell force excludes (the rod mass is lumped into the structure, so the
     assembly has no rod body of its own)."""
     ref = s.add_input(f"reference_{k}", unit="V", description=f"reference of actuator {k}")
-    act = s.add(Actuator(
-        f"actuator_{k}",
-        valve_params=dict(A_port=p["A_port"], C_d=p["C_d"], rho=p["rho"], f_v=p["f_v"],
-                          D_v=p["D_v"], K_v=p["K_v"]),
-        cylinder_params=dict(p_A0=p["P_s"] / 2, p_B0=p["P_s"] / 2, A_p=p["A_p"],
-                             V_0=p["V_0"], E=p["E"], S=p["S"]),
-        friction="stribeck", friction_params=dict(F_s=p["F_s"], F_c=p["F_c"], F_v=p["F_v"],
-                                                  c_v=p["c_v"], v_th=p["v_th"]),
-        control="position", controller_params=dict(K_p=gains[0], K_i=gains[1], K_d=gains[2]),
-        K_sx=p["K_sx"]))
+    act = s.add(Actuator(f"actuator_{k}", **actuator_options(p, gains)))
     s.connect(supply.port, act.port_P)
     s.connect(tank.port, act.port_T)
     s.connect(act.flange, flange)
