@@ -168,3 +168,29 @@ def test_bad_assembly_input_names_the_part():
     act = s.add(Actuator("a"))
     with pytest.raises(ModelError, match="already part of a system"):
         System("t").extend(act)
+
+
+def test_replacing_the_rigs_actuator_is_building_the_rig_with_the_other_one():
+    """System.replace of an extended composite: the demonstration rig with its Actuator
+    swapped for one with viscous friction is the rig built with viscous friction (the same
+    model, line for line: the parts come in at the old one's place); a replacement lacking
+    a port that the outside is connected through is refused, and nothing changes."""
+    from demo_rig import GAINS, PARAMETERS, actuator_options, build_rig
+    p = PARAMETERS["updated"]
+    rig = build_rig("updated", friction=True)
+    before = str(rig.compile())
+    with pytest.raises(ModelError, match=r"replacement has no port reference"):
+        rig.replace("actuator", _NoReference("actuator"))
+    assert str(rig.compile()) == before
+    new = Actuator("actuator", **actuator_options(p, GAINS[("updated", "position")],
+                                                   m_rod=p["m_act"], friction="viscous"))
+    assert rig.replace("actuator", new) is new
+    assert rig["friction"]._parent is new and "actuator.friction" not in rig.components
+    assert str(rig.compile()) == str(build_rig("updated", friction="viscous").compile())
+
+
+class _NoReference(Actuator):
+    """An Actuator that exposes no reference (for the refusal above)."""
+    def setup(self):
+        super().setup()
+        del self.exposed["reference"]

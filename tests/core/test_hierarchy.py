@@ -409,6 +409,42 @@ def test_remove_takes_the_tree_and_replace_updates_the_composite():
     assert "cyl.piston" in s.components
 
 
+def test_a_composite_is_replaced_by_another_tree_of_the_same_name():
+    """The chamber's volume of a replacement SingleActingCylinder reaches the model, at the
+    old one's place in the order of components; the connection through the exposed flange
+    and one made directly to a part's port ("cyl.chamber.port") reach the new tree;
+    refusals change nothing."""
+    s = System("swap")
+    src = s.add(PressureSource("src", p=1e6))
+    cyl = s.add(SingleActingCylinder("cyl", p0=1e6))
+    m = s.add(tr.Mass("m", m=10.0))
+    s.connect(src.port, "cyl.chamber.port")
+    s.connect(cyl.flange, m.flange)
+    s.add_output("p", s["cyl.chamber"].p, "Pa")
+    before = str(s.compile())
+    with pytest.raises(ModelError, match=r"same name"):
+        s.replace("cyl", SingleActingCylinder("ram"))
+    with pytest.raises(ModelError, match=r"output p reads cyl\.chamber\.p"):
+        s.replace("cyl", _VentedOnly("cyl"))
+    assert str(s.compile()) == before and s["cyl"] is cyl
+    new = s.replace("cyl", SingleActingCylinder("cyl", V=2e-4, p0=1e6))
+    assert list(s.components) == ["src", "cyl", "cyl.chamber", "cyl.piston", "cyl.vent", "m"]
+    flat = s.compile()
+    assert flat.params[s["cyl.chamber"].V].value == 2e-4
+    assert s.connections_of(src.port) == [new.port] and s.connections_of(m.flange) == [new.flange]
+    assert cyl._system is None and new._system == "swap"
+
+
+class _VentedOnly(Component):
+    """A piston vented on both sides: no chamber (for the refusal above)."""
+    def setup(self):
+        piston = self.add(Piston("piston"))
+        vent = self.add(Tank("vent"))
+        self.connect(piston.port_B, vent.port)
+        self.expose("flange", piston.flange)
+        self.expose("port", piston.port_A)
+
+
 def test_a_system_fluid_reaches_the_sub_components():
     oil = Fluid.iso_vg46()
     s = System("f", fluid=oil)

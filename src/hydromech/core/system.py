@@ -232,12 +232,19 @@ class System:
 
     def replace(self, name: str, component: Component) -> Component:
         """Swap component ``name`` for ``component``, which must have ports of the same names
-        (e.g. a cylinder for one with entrained air); its connections are kept."""
+        (e.g. a cylinder for one with entrained air); its connections are kept.
+
+        A top-level composite is swapped for another of the same name (an Actuator for one
+        with other friction), the whole tree: the old parts and their inner connections go,
+        the new ones come in at the old one's place in the order of components (added or
+        extended as the old one was), and every connection from outside reaches the new
+        tree by the same name: an exposed or own port by its name, a port of a part
+        connected directly by its full name ("cyl.piston.flange").  Nothing changes when a
+        port or a variable that an output reads has no counterpart in the new tree: the
+        ModelError names it."""
         old = self[name]
         if old.children or component.children:
-            raise ModelError(f"system '{self.name}': cannot replace '{name}': replacing a "
-                             "composite, or by one, is not supported; replace its "
-                             "sub-components one by one")
+            return self._replace_tree(old, component)
         parent = old._parent
         if parent is not None and component.name != name:
             raise ModelError(f"system '{self.name}': '{name}' is a sub-component of "
@@ -272,6 +279,83 @@ class System:
         for key, (info, expr) in list(self.outputs.items()):
             self.outputs[key] = (info, expr.xreplace(subs))
         return component
+
+    def _replace_tree(self, old: Component, new: Component) -> Component:
+        """System.replace for a composite (see there)."""
+        where = f"system '{self.name}': cannot replace '{old.name}'"
+        if old._parent is not None:
+            raise ModelError(f"{where}: it is a sub-component of '{old._parent.name}'; "
+                             "replace a top-level composite")
+        if new.name != old.name:
+            raise ModelError(f"{where} by '{new.name}': a composite's replacement must "
+                             "have the same name (its parts' names follow it)")
+        if new._parent is not None or new._system is not None:
+            raise ModelError(f"{where}: its replacement is already part of a system or "
+                             "composite")
+        if old._extends and not new._extends:
+            new._extends = True
+            new._rebuild(getattr(self, "fluid", None))
+        elif getattr(self, "fluid", None) is not None and any(
+                c.fluid_fields and getattr(c, "fluid", 0) is None for c in new.walk()):
+            new._rebuild(self.fluid)
+        old_tree, new_tree = list(old.walk()), list(new.walk())
+        taken = {c.name for c in old_tree}
+        clash = [c.name for c in new_tree if c.name in self.components and c.name not in taken]
+        if clash:
+            raise ModelError(f"{where}: the replacement's part(s) {', '.join(clash)} clash "
+                             "with components of the system")
+        inside = {id(p) for c in old_tree for p in c.ports.values()}
+        by_name = {f"{c.name}.{k}": p for c in new_tree for k, p in c.ports.items()}
+        outward = {id(p): k for k, p in {**old.exposed, **old.ports}.items()}
+
+        def counterpart(p):
+            if id(p) in outward:
+                k = outward[id(p)]
+                try:
+                    return new.get_port(k)
+                except ModelError:
+                    raise ModelError(f"{where}: its replacement has no port {k}, which "
+                                     f"{p.full_name} is connected through") from None
+            q = by_name.get(f"{p.owner.name}.{p.name}")
+            if q is None:
+                raise ModelError(f"{where}: {p.full_name}, connected from outside, has no "
+                                 "counterpart of that name in the replacement")
+            return q
+
+        connections, first_inner = [], None
+        for a, b in self.connections:
+            ia, ib = id(a) in inside, id(b) in inside
+            if ia and ib:           # an inner connection of the old tree: goes
+                first_inner = len(connections) if first_inner is None else first_inner
+                continue
+            connections.append((counterpart(a) if ia else a, counterpart(b) if ib else b))
+        known = set()
+        for c in new_tree:
+            for v in c.all_vars():
+                known.add(v.symbol)
+            known.update(info.symbol for info in c.params.values())
+        gone = set()
+        for c in old_tree:
+            gone.update(v.symbol for v in c.all_vars())
+            gone.update(info.symbol for info in c.params.values())
+        for key, (_, expr) in self.outputs.items():
+            lost = sorted(str(x) for x in (expr.free_symbols & gone) - known)
+            if lost:
+                raise ModelError(f"{where}: output {key} reads {', '.join(lost)}, which the "
+                                 "replacement does not have")
+        # the order of components (and of the states) kept: the new tree where the old was
+        items = list(self.components.items())
+        at = sum(1 for k, _ in items[:list(self.components).index(old.name)] if k not in taken)
+        rest = [(k, c) for k, c in items if k not in taken]
+        self.components = dict(rest[:at] + [(c.name, c) for c in new_tree] + rest[at:])
+        inner = [pair for c in new_tree for pair in c.inner_connections]
+        at = len(connections) if first_inner is None else first_inner
+        self.connections = connections[:at] + inner + connections[at:]
+        for c in old_tree:
+            c._system = None
+        for c in new_tree:
+            c._system = self.name
+        return new
 
     def drive_input(self, name: str, source) -> None:
         """Replace top-level input ``name`` by the signal output ``source`` (e.g. a recorded
