@@ -123,3 +123,38 @@ def test_a_floor_with_a_narrow_notch_is_fitted_in_the_notch(monkeypatch):
         got = np.log(r.values["valve.K_v"])
         assert abs(got - notch) < width / 2, (start, got - notch)
         assert error(got) < error(TRUTH) - depth / 2
+
+
+# ---- a run for a window is filtered as the data are: past the window by the filter's memory --
+def _lowpass_problem(f_c, dt=1e-3, n=4000):
+    from scipy.signal import butter
+    grid = np.arange(n) * dt
+    return fitting.Problem("none.fmu", ["y"], grid, np.zeros((n, 1)), np.ones(1),
+                           np.ones(n, bool), np.ones(n, bool),
+                           sos=butter(4, f_c, fs=1 / dt, output="sos"))
+
+
+def test_the_filter_memory_is_the_decay_of_its_slowest_pole_pair():
+    """A 4th-order Butterworth's slowest pole pair has the real part -w_c sin(pi/8), so its
+    impulse response falls to FILTER_MEMORY of its peak after about
+    ln(1/FILTER_MEMORY) / (w_c sin(pi/8)); the memory scales as 1/f_c."""
+    for f_c in (3.0, 6.8, 40.0):
+        decay = np.log(1 / fitting.FILTER_MEMORY) / (2 * np.pi * f_c * np.sin(np.pi / 8))
+        assert 0.85 * decay < fitting.filter_memory(_lowpass_problem(f_c)) < 1.25 * decay
+    assert fitting.filter_memory(fitting.replace(_lowpass_problem(6.8), sos=None)) == 0.0
+
+
+def test_a_run_past_the_window_by_the_memory_is_filtered_as_the_whole_record():
+    """Filtered over the whole record (as the data are), cut at the window's end (the fault:
+    an edge the data do not have), and cut past it by the filter's memory: only the last
+    agrees with the whole record on the window, to a millionth of the signal."""
+    rng = np.random.default_rng(7)
+    p = _lowpass_problem(6.8)
+    y = np.cumsum(rng.normal(size=(p.grid.size, 1)), axis=0)     # a wandering signal
+    whole = p.filt(y)
+    end = 2000                                # the window: samples 0 .. end - 1
+    cut = p.filt(y[:end])
+    past = p.filt(y[:end + int(round(fitting.filter_memory(p) / 1e-3))])
+    spread = np.ptp(y)
+    assert np.max(np.abs(cut - whole[:end])) > 1e-2 * spread
+    assert np.max(np.abs(past[:end] - whole[:end])) < 1e-5 * spread

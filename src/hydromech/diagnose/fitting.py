@@ -8,6 +8,7 @@ is the *effective* one (neighbouring samples of a smooth residual are not indepe
 """
 from __future__ import annotations
 
+import functools
 import os
 from dataclasses import dataclass, field, replace
 
@@ -118,11 +119,51 @@ def _runner(problem: Problem):
     return RUNNERS.get(problem)
 
 
+#: the zero-phase low-pass' memory ends where its impulse response has fallen to this share
+#: of its peak: what a cut leaves in the filtered run is then a millionth of the signal's
+#: variation, below the noise of any recording (120 dB)
+FILTER_MEMORY = 1e-6
+
+
+@functools.lru_cache(maxsize=64)
+def _filter_memory(sos_bytes: bytes, dt: float) -> float:
+    from scipy.signal import sosfilt
+    sos = np.frombuffer(sos_bytes).reshape(-1, 6).copy()
+    n = 1024
+    while True:
+        impulse = np.zeros(n)
+        impulse[0] = 1.0
+        h = np.abs(sosfilt(sos, impulse))
+        above = np.flatnonzero(h > FILTER_MEMORY * h.max())
+        if above[-1] < n - 1 or n >= 1 << 22:
+            return float((above[-1] + 1) * dt)
+        n *= 4
+
+
+def filter_memory(problem: Problem) -> float:
+    """[s] How long the problem's zero-phase low-pass remembers (0 without one): the time its
+    impulse response takes to fall to FILTER_MEMORY of its peak, from the filter and the
+    grid step.  The data are filtered over the whole record, so a run cut at t is seen
+    through the filter as the data are only up to t minus this."""
+    if problem.sos is None or problem.grid.size < 2:
+        return 0.0
+    sos = np.ascontiguousarray(problem.sos, dtype=float)
+    return _filter_memory(sos.tobytes(), float(problem.grid[1] - problem.grid[0]))
+
+
 def simulate(problem: Problem, values: dict, stop=None, rtol=None):
     """The model's raw simulated channels (n, n_channels), or None when the FMU fails.
-    stop [s]: end of the run (default: the last sample the fit or its judgement uses)."""
+    stop [s]: the last sample the caller compares (default: the last sample the fit or its
+    judgement uses).  Through a low-pass the run goes on past it by the filter's memory
+    (:func:`filter_memory`, up to the record's end): a run cut at the last sample would be
+    filtered with an edge the data, filtered over the whole record, do not have.  Measured
+    on a 4 s leakage case whose fit band ends at 6.8 Hz: cut at the training window's end,
+    the last 34 ms of it carried 95 % of the training error of the true model and the
+    leakage was fitted 65 % off."""
     if stop is None and (problem.valid.any() or problem.train.any()):
         stop = problem.grid[problem.valid | problem.train][-1]
+    if stop is not None:
+        stop = min(float(problem.grid[-1]), stop + filter_memory(problem))
     try:
         return _runner(problem).run(values, stop, rtol)
     except SimulationError:
