@@ -17,7 +17,8 @@ import hydromech
 from hydromech import Component, ModelError, Option, Param, System
 from hydromech.components import translational as tr
 from hydromech.components.fluid import Fluid
-from hydromech.components.hydraulic import (LaminarResistance, Piston, PressureSource,
+from hydromech.components.hydraulic import (DoubleActingCylinder, EntrainedAirCylinder,
+                                            LaminarResistance, Piston, PressureSource,
                                             SingleActingCylinder, Tank, Volume)
 
 A, V, E, M = 5e-4, 1e-4, 1e9, 10.0            # m2, m3, Pa, kg
@@ -458,6 +459,21 @@ def test_a_system_fluid_reaches_the_sub_components():
     m = s.add(tr.Mass("m"))
     s.connect(cyl.flange, m.flange)
     s.compile()
+
+
+def test_a_replacement_takes_the_system_fluid_as_an_added_component_does():
+    # a cylinder swapped for one with air must not fall back to the default oil
+    oil = Fluid(E=1.0e9, rho=900.0)
+    s = System("f", fluid=oil)
+    s.add(DoubleActingCylinder("cyl"))
+    s.add(tr.Mass("m"))
+    s.connect("cyl.flange", "m.flange")
+    new = s.replace("cyl", EntrainedAirCylinder("cyl"))
+    assert new.params["E"].value == 1.0e9
+    assert s.connections_of(new.flange) == [s["m"].flange]    # the rebuilt port is connected
+    # an explicit value still wins, as in add()
+    s.replace("cyl", EntrainedAirCylinder("cyl", E=1.2e9))
+    assert s["cyl"].params["E"].value == 1.2e9
 
 
 # ---- errors naming the component at fault ------------------------------------------------------

@@ -79,14 +79,7 @@ class System:
                 or component.name in self.outputs:
             raise ModelError(f"system '{self.name}': a component or variable named "
                              f"'{component.name}' already exists")
-        fluid = getattr(self, "fluid", None)
-        if fluid is not None:
-            if component.children:
-                if any(c.fluid_fields and getattr(c, "fluid", 0) is None
-                       for c in component.walk()):
-                    component._rebuild(fluid)
-            else:
-                component.use_fluid(fluid)
+        self._take_fluid(component)
         tree = list(component.walk())
         for c in tree[1:]:
             if c.name in self.components:
@@ -99,6 +92,17 @@ class System:
                 c._system = self.name
                 self.connections.extend(c.inner_connections)
         return component
+
+    def _take_fluid(self, component: Component) -> None:
+        """Give the system's ``fluid`` (if any) to ``component``'s hydraulic parts that have
+        none: a plain component takes it directly, a composite is built again with it."""
+        fluid = getattr(self, "fluid", None)
+        if fluid is None:
+            return
+        if not component.children:
+            component.use_fluid(fluid)
+        elif any(c.fluid_fields and getattr(c, "fluid", 0) is None for c in component.walk()):
+            component._rebuild(fluid)
 
     def extend(self, component: Component) -> Component:
         """Add composite ``component`` as a Modelica ``extends`` clause takes in a base class: its
@@ -255,6 +259,7 @@ class System:
                              f"{type(component).__name__}: it lacks port(s) {', '.join(sorted(missing))}")
         if component.name != name and component.name in self.components:
             raise ModelError(f"system '{self.name}': a component '{component.name}' exists")
+        self._take_fluid(component)     # before the swap: taking it rebuilds the ports
         swap = {p: component.ports[k] for k, p in old.ports.items()}
         self.connections = [(swap.get(a, a), swap.get(b, b)) for a, b in self.connections]
         del self.components[name]
@@ -295,9 +300,8 @@ class System:
         if old._extends and not new._extends:
             new._extends = True
             new._rebuild(getattr(self, "fluid", None))
-        elif getattr(self, "fluid", None) is not None and any(
-                c.fluid_fields and getattr(c, "fluid", 0) is None for c in new.walk()):
-            new._rebuild(self.fluid)
+        else:
+            self._take_fluid(new)
         old_tree, new_tree = list(old.walk()), list(new.walk())
         taken = {c.name for c in old_tree}
         clash = [c.name for c in new_tree if c.name in self.components and c.name not in taken]
@@ -329,15 +333,7 @@ class System:
                 first_inner = len(connections) if first_inner is None else first_inner
                 continue
             connections.append((counterpart(a) if ia else a, counterpart(b) if ib else b))
-        known = set()
-        for c in new_tree:
-            for v in c.all_vars():
-                known.add(v.symbol)
-            known.update(info.symbol for info in c.params.values())
-        gone = set()
-        for c in old_tree:
-            gone.update(v.symbol for v in c.all_vars())
-            gone.update(info.symbol for info in c.params.values())
+        known, gone = _symbols(new_tree), _symbols(old_tree)
         for key, (_, expr) in self.outputs.items():
             lost = sorted(str(x) for x in (expr.free_symbols & gone) - known)
             if lost:
@@ -434,3 +430,12 @@ class System:
                         return p
         raise ModelError(f"system '{self.name}': unknown connection target {ref!r}; give a "
                          "connector or its name 'component.port'")
+
+
+def _symbols(tree) -> set:
+    """Every variable and parameter symbol of the components in ``tree``."""
+    out = set()
+    for c in tree:
+        out.update(v.symbol for v in c.all_vars())
+        out.update(info.symbol for info in c.params.values())
+    return out
