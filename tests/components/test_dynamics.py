@@ -39,6 +39,41 @@ def test_cylinder_oil_column_frequency_is_sqrt_2_A2_E_over_V0_m(export, fmi_type
         assert f == pytest.approx(thesis_hz, rel=1e-2)        # sections 5.2.1, 6.2.3
 
 
+def test_volume_with_entrained_air_charges_as_the_quadrature_of_its_air_law(export):
+    """An EntrainedAirVolume charged from 0 bar through a laminar line from a 50 bar source:
+    dp/dt = E_eff(p) (P_s - p) / (R V), so t(p) = R V int_0^p dp' / (E_eff(p') (P_s - p')),
+    the integral by scipy quadrature (independent of the FMU's solver).  The air makes the
+    volume soft at low pressure: it takes longer to charge than the air-free one."""
+    import scipy.integrate
+    P_s, R, V, alpha, n = 50e5, 1e11, 1e-4, 0.02, 1.2
+    s = System("charge")
+    src = s.add(hy.PressureSource("src", p=P_s))
+    line = s.add(hy.LaminarResistance("line", R=R))
+    vol = s.add(hy.EntrainedAirVolume("vol", V=V, air_fraction=alpha, n_poly=n, p0=0.0))
+    s.connect(src.port, line.port_a)
+    s.connect(line.port_b, vol.port)
+    s.add_output("p", vol.p, unit="Pa")
+    fmu = export(s)
+
+    def t_of(p, alpha):
+        def integrand(q):
+            P = max(q + 101325.0, 1e3)
+            a = alpha * (101325.0 / P) ** (1 / n)
+            return (1 + a * E_OIL / (n * P)) / (E_OIL * (1 + a) * (P_s - q))
+        return R * V * scipy.integrate.quad(integrand, 0.0, p, limit=200, epsabs=0)[0]
+
+    res = hydromech.simulate(fmu, stop_time=0.2, output=["p"], output_interval=1e-3,
+                             tolerance=1e-10)
+    for i in (5, 20, 60, 150):
+        assert t_of(res["p"][i], alpha) == pytest.approx(res["time"][i], rel=1e-5)
+    # the air-free volume (air_fraction 0 as an FMU parameter) charges as Volume does
+    dry = hydromech.simulate(fmu, stop_time=0.2, output=["p"], output_interval=1e-3,
+                             tolerance=1e-10, start_values={"vol.air_fraction": 0.0})
+    tau = R * V / E_OIL
+    assert dry["p"][20] == pytest.approx(P_s * (1 - np.exp(-dry["time"][20] / tau)), rel=1e-6)
+    assert res["p"][20] < 0.5 * dry["p"][20]
+
+
 def cylinder_pushed_into_its_stop(F=1e5):
     """Rod pushed outwards with both chambers open to the tank: only the stop holds it."""
     s = System("stop")

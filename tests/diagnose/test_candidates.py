@@ -439,3 +439,85 @@ def test_a_dead_time_is_offered_in_the_feedback_of_a_closed_loop():
     # an open loop (the specimen rig: a force command, sensors recorded only) has no feedback
     o = specimen_rig()
     assert cd.feedback_paths(o, ctx_for(o, {"F": 1e3, "x": 1e-3}, inputs=["F_cmd"])) == []
+
+
+# ---- hydraulic models built from parts (Volumes, a Piston) ------------------------------------
+def chambers_on_a_held_piston(p_A0=100e5, p_B0=0.0, V_A=1e-4, V_B=2e-4):
+    """Two chamber Volumes on a Piston whose rod is held (Fixed): no flow but a leak."""
+    from hydromech.components import hydraulic as hy
+    s = System("held")
+    a = s.add(hy.Volume("chamber_A", V=V_A, p0=p_A0))
+    b = s.add(hy.Volume("chamber_B", V=V_B, p0=p_B0))
+    piston = s.add(hy.Piston("piston"))
+    ground = s.add(tr.Fixed("ground"))
+    s.connect(a.port, piston.port_A)
+    s.connect(b.port, piston.port_B)
+    s.connect(piston.flange, ground.flange)
+    s.add_output("p_A", a.p, unit="Pa")
+    s.add_output("p_B", b.p, unit="Pa")
+    return s
+
+
+def test_a_leak_across_a_piston_joins_its_two_chambers(tmp_path):
+    """A model built from Volumes and a Piston (no cylinder class) gets a cross-piston
+    leakage and entrained air in each chamber.  The leak is a resistance R between the two
+    chamber nodes: with the rod held, p_A - p_B decays as exp(-t / tau), tau = R / (E (1/V_A
+    + 1/V_B)) (two compliances discharging into each other), and its coefficient is 1/R."""
+    import numpy as np
+
+    import hydromech
+    s = chambers_on_a_held_piston()
+    ctx = ctx_for(s, {"p_A": 2e6, "p_B": 2e6})
+    cands = by_key(candidates_for(s, ctx))
+    assert {"leakage:piston", "entrained_air:chamber_A", "entrained_air:chamber_B",
+            "entrained_air:chamber_A, chamber_B"} <= set(cands)
+    # the air of the whole oil: one fraction, the second chamber's tied to the first's
+    assert cands["entrained_air:chamber_A, chamber_B"].tie == {
+        "chamber_B.air_fraction": "chamber_A.air_fraction"}
+    leak = cands["leakage:piston"]
+    (fp,) = leak.params
+    assert fp.lower < fp.initial < fp.upper
+    R, E, V_A, V_B = 2e12, 1.295e9, 1e-4, 2e-4
+    assert leak.translate({fp.name: R}) == {"coefficient": pytest.approx(1 / R)}
+    fmu = leak.build(s).export_fmu(tmp_path / "leak.fmu")
+    r = hydromech.simulate(fmu, stop_time=1.0, output=["p_A", "p_B"], output_interval=0.01,
+                           start_values={fp.name: R}, tolerance=1e-10)
+    tau = R / (E * (1 / V_A + 1 / V_B))
+    dp = r["p_A"] - r["p_B"]
+    assert dp == pytest.approx(100e5 * np.exp(-r["time"] / tau), rel=1e-6, abs=1.0)
+    # volume is conserved: what leaves A enters B (equal-modulus oil)
+    assert V_A * r["p_A"] + V_B * r["p_B"] == pytest.approx(V_A * 100e5, rel=1e-8)
+    # the air candidate starts where the model starts, and its chamber softens with air
+    air = cands["entrained_air:chamber_A"]
+    built = air.build(s)
+    assert built["chamber_A"].vars["p"].start == 100e5
+    built.compile()
+
+
+def test_a_volume_bound_to_a_composite_parameter_gets_no_air_candidate():
+    """A Volume whose V is bound to its composite's parameter (a Modelica modifier) could not
+    keep the binding through a replacement, so it is not offered one; the SingleActingCylinder
+    (values passed down as numbers) gets air in its chamber and a leak to its vent."""
+    from hydromech import Component, Param
+    from hydromech.components import hydraulic as hy
+
+    class BoundChamber(Component):
+        V_c = Param(1e-4, "m3", "chamber volume")
+
+        def setup(self):
+            vol = self.add(hy.Volume("vol", V=self.V_c, p0=1e6))
+            self.expose("port", vol.port)
+
+    s = System("bound")
+    src = s.add(hy.PressureSource("src", p=2e6))
+    line = s.add(hy.LaminarResistance("line"))
+    bc = s.add(BoundChamber("bc"))
+    cyl = s.add(hy.SingleActingCylinder("cyl", p0=1e6))
+    m = s.add(tr.Mass("m"))
+    s.connect(src.port, line.port_a)
+    s.connect(line.port_b, bc.port, cyl.port)
+    s.connect(cyl.flange, m.flange)
+    s.add_output("p", s["bc.vol"].p, unit="Pa")
+    keys = set(by_key(candidates_for(s, ctx_for(s, {"p": 1e6}))))
+    assert "entrained_air:bc.vol" not in keys
+    assert {"entrained_air:cyl.chamber", "leakage:cyl.piston"} <= keys

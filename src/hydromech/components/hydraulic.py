@@ -188,6 +188,38 @@ class Volume(Component):
                 Eq(self.der(self.p), self.bulk_modulus(self.p) / self.V * self.port.q)]
 
 
+class EntrainedAirVolume(Volume):
+    """Volume whose oil carries undissolved air, with the air law's values as FMU parameters
+    (fittable, as on EntrainedAirCylinder): dp/dt = E_eff(p) / V * q with
+
+        E_eff = E (1 + a) / (1 + a E / (n P)),   a = alpha (p_atm / P)^(1/n),
+
+    P = max(p + p_atm, p_min) the absolute pressure (the law of
+    ``fluid.entrained_air_bulk_modulus`` [@Simscape Isothermal Liquid Properties (IL)]);
+    alpha = 0 gives Volume's constant E.  A ``fluid`` sets their defaults all the same.
+
+    Parameters (besides V, E of Volume):
+        air_fraction [-]   alpha, air volume per mixture volume at p_atm (>= 0, < 1)
+        n_poly [-]         polytropic index of the air (1 isothermal, 1.4 adiabatic)
+        p_atm [Pa]         atmospheric pressure (> 0)
+        p_min [Pa]         absolute pressure floor of the law (> 0)
+    Options: p0 [Pa] start value of p; fluid
+    Variables: p [Pa].  Ports: port
+    """
+    air_fraction = Param(0.0, "", "entrained air volume fraction at atmospheric pressure",
+                         min=0.0, max=1.0, max_inclusive=False)
+    n_poly = Param(1.0, "", "polytropic index of the air", min=1.0, max=1.4)
+    p_atm = Param(P_ATM, "Pa", "atmospheric pressure", min=0.0, min_inclusive=False)
+    p_min = Param(1e3, "Pa", "absolute pressure floor of the air law", min=0.0,
+                  min_inclusive=False)
+
+    def bulk_modulus(self, p):
+        """E_eff [Pa] at gauge pressure p [Pa]: the air law with this volume's (tunable)
+        parameters."""
+        return entrained_air_bulk_modulus(self.E, p, self.air_fraction, self.n_poly,
+                                          self.p_atm, self.p_min)
+
+
 class Piston(Component):
     """Ideal double-acting piston (translational-hydraulic converter) in a fixed housing, with
     incompressible chambers (connect Volumes to the ports for compliance).

@@ -37,8 +37,11 @@ dead_time              a sg.TransportDelay in each signal connection on a path f
                        from a sensor's signal into a block of such a path (the feedback)
 gain                   a sg.Gain in such a connection; at a ServoValve4Way its own K_v
 sensor_offset          a constant added to each recorded output
-entrained_air          a DoubleActingCylinder replaced by an EntrainedAirCylinder
-leakage                the cross-piston leakage C_leak of each cylinder
+entrained_air          a DoubleActingCylinder replaced by an EntrainedAirCylinder, a Volume
+                       (a chamber, a hose) by an EntrainedAirVolume, and all Volumes at once
+                       with one air fraction
+leakage                the cross-piston leakage C_leak of each cylinder; a hy.LaminarResistance
+                       across each Piston (from its port_A node to its port_B node)
 valve_underlap         the null-position land area A_leak of each servo valve
 supply_sag             a line resistance and a volume between a PressureSource and a valve
 structural_mode        a tr.Resonator on each flange of a ModalStructure; the domain's
@@ -1128,10 +1131,12 @@ def sensor_offset(system: System, ctx: Context) -> list[Candidate]:
 
 @effect("entrained_air")
 def entrained_air(system: System, ctx: Context) -> list[Candidate]:
-    """Entrained air in the oil of every cylinder (air volume fraction at atmospheric
-    pressure, 1e-5 .. 0.3, limit 0 .. 1): a DoubleActingCylinder becomes an
-    EntrainedAirCylinder; an existing one has its fraction refitted."""
-    out = []
+    """Entrained air in the oil of every cylinder and every Volume (air volume fraction at
+    atmospheric pressure, 1e-5 .. 0.3, limit 0 .. 1): a DoubleActingCylinder becomes an
+    EntrainedAirCylinder, a Volume an EntrainedAirVolume (a model built from Volumes and a
+    Piston, a hose volume), and with two Volumes or more all of them with one fraction (the
+    air comes with the oil); an existing one has its fraction refitted."""
+    out = _volume_air(system)
     for cyl in _of_type(system, hy.DoubleActingCylinder):
         n = cyl.name
         if isinstance(cyl, hy.EntrainedAirCylinder):
@@ -1159,10 +1164,73 @@ def entrained_air(system: System, ctx: Context) -> list[Candidate]:
     return out
 
 
-def _valve_of(system, cyl):
-    """The ServoValve4Way whose port A or B feeds ``cyl`` directly, or None."""
+def _volume_air(system: System) -> list[Candidate]:
+    """The entrained_air candidates of the Volumes (see entrained_air).  A Volume whose V or
+    E is bound to a composite's parameter is left out: its replacement could not keep the
+    binding, and a copy of the value would silently stop following that parameter."""
+    out, plain = [], []
+    for vol in _of_type(system, hy.Volume):
+        if vol.bindings:
+            continue
+        n = vol.name
+        what = f"entrained air in the oil of volume '{n}' (pressure-dependent stiffness)"
+        if isinstance(vol, hy.EntrainedAirVolume):
+            a0 = vol.params["air_fraction"].value
+            out.append(Candidate(
+                "entrained_air", n, what,
+                [FitParam(f"{n}.air_fraction", min(1e-5, a0 or 1e-5), 0.3, max(a0, 1e-3),
+                          limit=(0.0, 1.0))], None,
+                lambda v, n=n: {"air_fraction": v[f"{n}.air_fraction"]}, (), ("Pa", "N", "m"),
+                complexity=0))
+            continue
+        plain.append(vol)
+        a0 = vol.air_fraction            # a build-time fraction becomes the fitted one's start
+
+        def build(s, n=n):
+            s = s.copy()
+            s.replace(n, _air_volume(s[n]))
+            return s
+        out.append(Candidate(
+            "entrained_air", n, what,
+            [FitParam(f"{n}.air_fraction", min(1e-5, a0 or 1e-5), 0.3, max(a0, 5e-3),
+                      limit=(0.0, 1.0))], build,
+            lambda v, n=n: {"air_fraction": v[f"{n}.air_fraction"]}, (), ("Pa", "N", "m"),
+            complexity=0 if a0 > 0 else 1))
+    if len(plain) > 1:
+        # the air comes with the oil, so it is in every volume of the circuit at once: one
+        # fraction for all of them (the chambers of a cylinder built from parts)
+        names = [v.name for v in plain]
+        first = f"{names[0]}.air_fraction"
+
+        def build_all(s, names=tuple(names)):
+            s = s.copy()
+            for n in names:
+                s.replace(n, _air_volume(s[n]))
+            return s
+        a0 = max(v.air_fraction for v in plain)
+        out.append(Candidate(
+            "entrained_air", ", ".join(names), "entrained air in the oil of every volume ("
+            + ", ".join(names) + "), one fraction",
+            [FitParam(first, min(1e-5, a0 or 1e-5), 0.3, max(a0, 5e-3), limit=(0.0, 1.0))],
+            build_all, lambda v, k=first: {"air_fraction": v[k]}, (), ("Pa", "N", "m"),
+            tie={f"{n}.air_fraction": first for n in names[1:]}))
+    return out
+
+
+def _air_volume(old: hy.Volume) -> hy.EntrainedAirVolume:
+    """The EntrainedAirVolume that takes Volume ``old``'s place: its V, E, start pressure
+    and air law (a build-time fraction becomes the parameter's value)."""
+    p = {k: v.value for k, v in old.params.items()}
+    return hy.EntrainedAirVolume(old.name, p0=old.vars["p"].start, n_poly=old.n_poly,
+                                 p_atm=old.p_atm, p_min=old.p_min,
+                                 air_fraction=old.air_fraction, **p)
+
+
+def _valve_of(system, ports):
+    """The ServoValve4Way whose port A or B feeds one of the hydraulic ``ports`` (a
+    cylinder's, a piston's) directly, or None."""
     g = _graph(system)
-    for port in (cyl.port_A, cyl.port_B):
+    for port in ports:
         for c in nx.node_connected_component(g, port):
             if isinstance(c.owner, hy.ServoValve4Way):
                 return c.owner
@@ -1196,7 +1264,7 @@ def leakage(system: System, ctx: Context) -> list[Candidate]:
     _, v_typ = velocity_scale(system, ctx)
     for cyl in _of_type(system, hy.DoubleActingCylinder):
         n = cyl.name
-        valve = _valve_of(system, cyl)
+        valve = _valve_of(system, (cyl.port_A, cyl.port_B))
         Q = _rated_flow(valve, p_s) if valve else cyl.params["A_p"].value * v_typ
         C = Q / p_s
         c0 = cyl.params["C_leak"].value
@@ -1208,6 +1276,42 @@ def leakage(system: System, ctx: Context) -> list[Candidate]:
             [FitParam(f"{n}.C_leak", lo, hi, x0, limit=(0.0, INF))], None,
             lambda v, n=n: {"coefficient": v[f"{n}.C_leak"]}, ("pressure peak",), ("Pa", "m"),
             complexity=1))
+    return out + _piston_leakage(system, p_s, v_typ)
+
+
+def _piston_leakage(system: System, p_s: float, v_typ: float) -> list[Candidate]:
+    """The leakage candidates of the Pistons (see leakage): a hy.LaminarResistance from the
+    node of port_A to the node of port_B (the other chamber, or the tank a single-acting
+    piston vents to), fitted as its resistance R = 1 / C over the cylinder's range of C
+    and reported as the coefficient C [m3/(s Pa)]; one added before is refitted."""
+    out = []
+    for piston in _of_type(system, hy.Piston):
+        n = piston.name
+        name = f"leak_{_slug(n)}"
+        valve = _valve_of(system, (piston.port_A, piston.port_B))
+        area = piston.params["A"].value if "A" in piston.params else \
+            piston.bindings["A"].value
+        C = (_rated_flow(valve, p_s) if valve else area * v_typ) / p_s
+        what = f"cross-piston leakage at piston '{n}'"
+        translate = (lambda v, k=f"{name}.R": {"coefficient": 1.0 / v[k]})
+        if name in system.components:
+            R0 = system[name].params["R"].value
+            out.append(Candidate(
+                "leakage", n, what, [FitParam(f"{name}.R", min(1.0 / C, 0.1 * R0),
+                                              max(1e4 / C, 10 * R0), R0, limit=(0.0, INF))],
+                None, translate, ("pressure peak",), ("Pa", "m"), complexity=0))
+            continue
+
+        def build(s, n=n, name=name, R=100.0 / C):
+            s = s.copy()
+            leak = s.add(hy.LaminarResistance(name, R=R))
+            s.connect(leak.port_a, f"{n}.port_A")
+            s.connect(leak.port_b, f"{n}.port_B")
+            return s
+        out.append(Candidate(
+            "leakage", n, what, [FitParam(f"{name}.R", 1.0 / C, 1e4 / C, 100.0 / C,
+                                          limit=(0.0, INF))], build, translate,
+            ("pressure peak",), ("Pa", "m"), complexity=1, adds=name))
     return out
 
 
