@@ -521,3 +521,33 @@ def test_a_volume_bound_to_a_composite_parameter_gets_no_air_candidate():
     keys = set(by_key(candidates_for(s, ctx_for(s, {"p": 1e6}))))
     assert "entrained_air:bc.vol" not in keys
     assert {"entrained_air:cyl.chamber", "leakage:cyl.piston"} <= keys
+
+
+def test_a_hydraulic_motor_gets_its_internal_leakage_and_its_oil_volume_air():
+    """A rotary rig (a supply through a line into a motor driving an inertia): the motor's
+    own C_leak is a leakage candidate (zero in the model, so the parameter maker skips it),
+    ranged on the displaced flow at the recorded angular speed, and the line's Volume gets
+    entrained air."""
+    from hydromech.components import hydraulic as hy
+    s = System("motor_rig")
+    src = s.add(hy.PressureSource("src", p=100e5))
+    line = s.add(hy.LaminarResistance("line", R=1e11))
+    vol = s.add(hy.Volume("hose", V=2e-4, p0=0.0))
+    motor = s.add(ro.RotaryHydraulicMotor("motor", D=1e-6, d_v=0.01))
+    tank = s.add(hy.Tank("tank"))
+    body = s.add(ro.Inertia("body", J=0.05))
+    s.connect(src.port, line.port_a)
+    s.connect(line.port_b, vol.port, motor.port_A)
+    s.connect(motor.port_B, tank.port)
+    s.connect(motor.flange, body.flange)
+    s.add_output("p", vol.p, unit="Pa")
+    s.add_output("w", body.w, unit="rad/s")
+    cands = by_key(candidates_for(s, ctx_for(s, {"p": 1e6, "w": 50.0})))
+    leak = cands["leakage:motor"]
+    (fp,) = leak.params
+    C = 1e-6 * 50.0 / 100e5           # the displaced flow at the recorded speed over p_s
+    assert fp.name == "motor.C_leak"
+    assert (fp.lower, fp.upper, fp.initial) == pytest.approx((1e-4 * C, C, 1e-2 * C))
+    assert leak.units == ("Pa", "rad") and leak.build is None
+    assert "entrained_air:hose" in cands
+    cands["entrained_air:hose"].build(s).compile()

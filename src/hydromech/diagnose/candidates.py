@@ -40,7 +40,8 @@ sensor_offset          a constant added to each recorded output
 entrained_air          a DoubleActingCylinder replaced by an EntrainedAirCylinder, a Volume
                        (a chamber, a hose) by an EntrainedAirVolume, and all Volumes at once
                        with one air fraction
-leakage                the cross-piston leakage C_leak of each cylinder; a hy.LaminarResistance
+leakage                the cross-piston leakage C_leak of each cylinder, the internal one of
+                       each hydraulic motor; a hy.LaminarResistance
                        across each Piston (from its port_A node to its port_B node)
 valve_underlap         the null-position land area A_leak of each servo valve
 supply_sag             a line resistance and a volume between a PressureSource and a valve
@@ -1256,25 +1257,36 @@ def _rated_flow(valve, p_s) -> float:
 
 @effect("leakage")
 def leakage(system: System, ctx: Context) -> list[Candidate]:
-    """Cross-piston leakage C_leak [m3/(s Pa)] of every cylinder, on the scale C = Q / p_s
-    of its valve's rated flow Q at the supply pressure p_s (or the piston area times the
-    typical speed): 1e-4 C .. C from 1e-2 C; an existing leakage is refitted."""
+    """Cross-piston leakage C_leak [m3/(s Pa)] of every cylinder and the internal leakage of
+    every hydraulic motor, on the scale C = Q / p_s of its valve's rated flow Q at the
+    supply pressure p_s (or the piston area times the typical speed, the displacement times
+    the typical angular speed): 1e-4 C .. C from 1e-2 C; an existing leakage is refitted.
+    Across every Piston: see _piston_leakage."""
     out = []
     p_s = _supply_pressure(system, ctx)
     _, v_typ = velocity_scale(system, ctx)
-    for cyl in _of_type(system, hy.DoubleActingCylinder):
-        n = cyl.name
-        valve = _valve_of(system, (cyl.port_A, cyl.port_B))
-        Q = _rated_flow(valve, p_s) if valve else cyl.params["A_p"].value * v_typ
+    motors = _of_type(system, ro.RotaryHydraulicMotor)
+    w_typ = angular_speed_scale(system, ctx)[1] if motors else 0.0
+    # (component, the flow on which to scale C without a valve: the displaced volume per
+    # second at the typical speed, the channels' units its mismatch shows in)
+    own = [(c, c.params["A_p"].value * v_typ, ("Pa", "m"))
+           for c in _of_type(system, hy.DoubleActingCylinder)]
+    own += [(c, c.params["D"].value * w_typ, ("Pa", "rad")) for c in motors
+            if "C_leak" in c.params and "D" in c.params]
+    for comp, q_typ, units in own:
+        n = comp.name
+        valve = _valve_of(system, (comp.port_A, comp.port_B))
+        Q = _rated_flow(valve, p_s) if valve else q_typ
         C = Q / p_s
-        c0 = cyl.params["C_leak"].value
+        c0 = comp.params["C_leak"].value
         lo, hi, x0 = 1e-4 * C, C, 1e-2 * C
         if c0 > 0:
             lo, hi, x0 = min(lo, 0.1 * c0), max(hi, 10 * c0), c0
+        what = (f"cross-piston leakage in cylinder '{n}'" if units[1] == "m"
+                else f"internal leakage in motor '{n}'")
         out.append(Candidate(
-            "leakage", n, f"cross-piston leakage in cylinder '{n}'",
-            [FitParam(f"{n}.C_leak", lo, hi, x0, limit=(0.0, INF))], None,
-            lambda v, n=n: {"coefficient": v[f"{n}.C_leak"]}, ("pressure peak",), ("Pa", "m"),
+            "leakage", n, what, [FitParam(f"{n}.C_leak", lo, hi, x0, limit=(0.0, INF))], None,
+            lambda v, n=n: {"coefficient": v[f"{n}.C_leak"]}, ("pressure peak",), units,
             complexity=1))
     return out + _piston_leakage(system, p_s, v_typ)
 
