@@ -16,22 +16,37 @@ from hydromech import System
 from hydromech.components import hydraulic as hy
 from hydromech.components import signal as sg
 from hydromech.components import translational as tr
+from hydromech.components import valves as va
 
 
-def parts_rig(C_leak=0.0, air=0.0, P_s=None):
+def parts_rig(C_leak=0.0, air=0.0, P_s=None, valve="servo", G_leak=0.0):
     """The actuator of this module as a System with the RIG_SPEC §5 channels as outputs;
     ``C_leak`` [m3/(s Pa)] > 0 adds a cross-piston leak (a LaminarResistance ``true_leak`` of
     R = 1/C_leak), ``air`` [-] > 0 makes the chambers EntrainedAirVolumes with that air
     fraction (both for recordings with a concealed effect); ``P_s`` [Pa] the supply pressure
-    (default RIG_SPEC's), the chambers starting at half of it."""
+    (default RIG_SPEC's), the chambers starting at half of it.  ``valve``: 'servo' (a
+    ServoValve4Way, RIG_SPEC's) or 'directional' (a DirectionalValve43 with the same full land
+    area and a static spool, its command the controller's output times K_v), whose lands
+    leak G_leak [m3/(s Pa)]."""
     p = dict(PARAMETERS["updated"])
     p["P_s"] = p["P_s"] if P_s is None else P_s
     s = System("parts_rig")
     ref = s.add_input("reference", unit="V")
     supply = s.add(hy.PressureSource("supply", p=p["P_s"]))
     tank = s.add(hy.Tank("tank"))
-    valve = s.add(hy.ServoValve4Way("valve", A_port=p["A_port"], C_d=p["C_d"], rho=p["rho"],
-                                    f_v=p["f_v"], D_v=p["D_v"], K_v=p["K_v"]))
+    if valve == "servo":
+        valve = s.add(hy.ServoValve4Way("valve", A_port=p["A_port"], C_d=p["C_d"],
+                                        rho=p["rho"], f_v=p["f_v"], D_v=p["D_v"], K_v=p["K_v"]))
+        command = valve.u
+    elif valve == "directional":
+        x_max = 1e-3
+        valve = s.add(va.DirectionalValve43("valve", w=p["A_port"] / x_max, x_max=x_max,
+                                            C_d=p["C_d"], rho=p["rho"], G_leak=G_leak))
+        driver = s.add(sg.Gain("driver", k=p["K_v"]))
+        s.connect(driver.y, valve.u)
+        command = driver.u
+    else:
+        raise ValueError(f"parts_rig: valve = {valve!r}; use 'servo' or 'directional'")
     chamber = hy.EntrainedAirVolume if air else hy.Volume
     kw = dict(air_fraction=air) if air else {}
     a = s.add(chamber("chamber_A", V=p["V_0"], E=p["E"], p0=p["P_s"] / 2, **kw))
@@ -55,13 +70,14 @@ def parts_rig(C_leak=0.0, air=0.0, P_s=None):
     s.connect(pos.y, k_sx.u)
     s.connect(ref, ctrl.u_s)
     s.connect(k_sx.y, ctrl.u_m)
-    s.connect(ctrl.y, valve.u)
+    s.connect(ctrl.y, command)
     if C_leak:
         leak = s.add(hy.LaminarResistance("true_leak", R=1.0 / C_leak))
         s.connect(leak.port_a, piston.port_A)
         s.connect(leak.port_b, piston.port_B)
     s.add_output("u_valve", ctrl.y.v, unit="V")
-    s.add_output("x_spool", valve.x_v, unit="")
+    s.add_output("x_spool", valve.x_v if hasattr(valve, "x_v") else valve.x / valve.x_max,
+                 unit="")
     s.add_output("x_piston", pos.y.v, unit="m")
     s.add_output("F_loadcell", cell.y.v, unit="N", nominal=1e3)
     s.add_output("p_A", a.p, unit="Pa", nominal=1e7)

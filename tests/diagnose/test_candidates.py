@@ -551,3 +551,29 @@ def test_a_hydraulic_motor_gets_its_internal_leakage_and_its_oil_volume_air():
     assert leak.units == ("Pa", "rad") and leak.build is None
     assert "entrained_air:hose" in cands
     cands["entrained_air:hose"].build(s).compile()
+
+
+def test_a_directional_valve_gets_a_land_leakage_and_a_supply_sag():
+    """The circuit from parts with a DirectionalValve43 (its lap a build-time value): the
+    lands' clearance leakage G_leak is the null-leakage candidate, ranged on the land's rated
+    conductance (C_d w x_max sqrt(2 p_s / rho) / p_s); the supply sag sits between the
+    source and the valve, and the piston's leak is ranged on the same rated flow."""
+    import math
+
+    from parts_rig import parts_rig
+    s = parts_rig(valve="directional")
+    ctx = ctx_for(s, {"x_piston": 2e-3, "F_loadcell": 1e3, "p_A": 1e6, "p_B": 1e6},
+                  inputs=["reference"])
+    cands = by_key(candidates_for(s, ctx))
+    v = s["valve"]
+    p_s = s["supply"].params["p"].value
+    w, x_max, C_d, rho = (v.params[k].value for k in ("w", "x_max", "C_d", "rho"))
+    Q = C_d * w * x_max * math.sqrt(2 * p_s / rho)
+    (g,) = cands["valve_underlap:valve"].params
+    assert g.name == "valve.G_leak"
+    assert (g.lower, g.upper, g.initial) == pytest.approx((1e-4 * Q / p_s, 0.2 * Q / p_s,
+                                                           0.01 * Q / p_s))
+    (r,) = cands["leakage:piston"].params
+    assert r.initial == pytest.approx(100 * p_s / Q)
+    sag = cands["supply_sag:supply.port--valve.port_P"]
+    sag.build(s).compile()

@@ -37,3 +37,24 @@ def test_air_in_the_oil_of_a_circuit_from_parts_is_one_fraction_in_both_chambers
         ("entrained_air", "chamber_A, chamber_B")]
     assert d.missing[0].parameters["air_fraction"] == pytest.approx(0.02, rel=0.05)
     assert d.verdict == "explained"
+
+
+@pytest.mark.slow
+def test_a_directional_valve_whose_lands_leak_is_named_with_its_look_alike(tmp_path):
+    """Truth: a DirectionalValve43 whose four lands leak 2e-12 m3/(s Pa) each (a clearance
+    the model lacks), 4 s of the fatigue profile.  While p_A + p_B stays at the supply
+    pressure (a symmetric valve on an equal-area piston), the lands' net flow into chamber A,
+    G (p_P - p_A) - G (p_A - p_T), is G (p_B - p_A): a cross-piston leak of C = G.  The
+    recorded channels cannot tell the two apart, so the answer must be one of them at the
+    value 2e-12 with the other named as explaining the data as well."""
+    rec = record(parts_rig(valve="directional", G_leak=2e-12), tmp_path / "lands.csv",
+                 kind="fatigue", T=4.0)
+    d = hydromech.diagnose(parts_rig(valve="directional"), rec, inputs=["reference"],
+                           outputs=CHANNELS, workdir=tmp_path / "w", progress=False)
+    print(d.summary())
+    (e,) = d.missing
+    named = {(e.effect, e.component)} | {(a["effect"], a["component"]) for a in e.alternatives}
+    assert {("leakage", "piston"), ("valve_underlap", "valve")} <= named
+    value = e.parameters.get("coefficient", e.parameters.get("clearance_leakage"))
+    assert value == pytest.approx(2e-12, rel=0.05)
+    assert d.verdict == "explained"

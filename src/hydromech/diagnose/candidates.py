@@ -43,8 +43,10 @@ entrained_air          a DoubleActingCylinder replaced by an EntrainedAirCylinde
 leakage                the cross-piston leakage C_leak of each cylinder, the internal one of
                        each hydraulic motor; a hy.LaminarResistance
                        across each Piston (from its port_A node to its port_B node)
-valve_underlap         the null-position land area A_leak of each servo valve
-supply_sag             a line resistance and a volume between a PressureSource and a valve
+valve_underlap         the null-position land area A_leak of each servo valve, the land
+                       clearance leakage G_leak of each directional valve
+supply_sag             a line resistance and a volume between a PressureSource and a 4-way
+                       valve
 structural_mode        a tr.Resonator on each flange of a ModalStructure; the domain's
                        Resonator (tr / ro) at every other mechanical place with inertia; in a
                        model without mechanical places a sg.SecondOrder after the signal
@@ -78,6 +80,7 @@ from ..components import hydraulic as hy
 from ..components import rotational as ro
 from ..components import signal as sg
 from ..components import structure as st
+from ..components import valves as va
 from ..components import translational as tr
 from ..core.connectors import RealInput, RealOutput
 from ..core.system import System
@@ -1228,12 +1231,12 @@ def _air_volume(old: hy.Volume) -> hy.EntrainedAirVolume:
 
 
 def _valve_of(system, ports):
-    """The ServoValve4Way whose port A or B feeds one of the hydraulic ``ports`` (a
-    cylinder's, a piston's) directly, or None."""
+    """The 4-way valve (a ServoValve4Way or a DirectionalValve43) whose port A or B feeds one
+    of the hydraulic ``ports`` (a cylinder's, a piston's, a motor's) directly, or None."""
     g = _graph(system)
     for port in ports:
         for c in nx.node_connected_component(g, port):
-            if isinstance(c.owner, hy.ServoValve4Way):
+            if isinstance(c.owner, FOUR_WAY_VALVES) and c in (c.owner.port_A, c.owner.port_B):
                 return c.owner
     return None
 
@@ -1249,10 +1252,22 @@ def _supply_pressure(system, ctx) -> float:
     return 3 * max(pc) if pc else 1e7
 
 
+#: the 4-way valves whose lands the hydraulic candidates know: a servo valve (its full land
+#: area A_port) and a directional valve (area gradient w times the spool travel x_max)
+FOUR_WAY_VALVES = (hy.ServoValve4Way, va.DirectionalValve43)
+
+
+def _land_area(valve) -> float:
+    """Area [m2] of one fully open land of a 4-way valve."""
+    if isinstance(valve, va.DirectionalValve43):
+        return valve.params["w"].value * valve.params["x_max"].value
+    return valve.params["A_port"].value
+
+
 def _rated_flow(valve, p_s) -> float:
     """Flow [m3/s] of one fully open land of ``valve`` at the supply pressure p_s [Pa]."""
-    C, A, rho = (valve.params[k].value for k in ("C_d", "A_port", "rho"))
-    return C * A * math.sqrt(2 * p_s / rho)
+    C, rho = (valve.params[k].value for k in ("C_d", "rho"))
+    return C * _land_area(valve) * math.sqrt(2 * p_s / rho)
 
 
 @effect("leakage")
@@ -1329,9 +1344,23 @@ def _piston_leakage(system: System, p_s: float, v_typ: float) -> list[Candidate]
 
 @effect("valve_underlap")
 def valve_underlap(system: System, ctx: Context) -> list[Candidate]:
-    """Underlap / null leakage of every servo valve: the land area A_leak at the null
-    position, 1e-4 .. 0.2 times the full land area A_port (limit 0 .. A_port)."""
+    """Underlap / null leakage of every 4-way valve.  A servo valve: the land area A_leak at
+    the null position, 1e-4 .. 0.2 times the full land area A_port (limit 0 .. A_port).  A
+    DirectionalValve43 (whose lap is a build-time value): the laminar clearance leakage
+    G_leak of its lands, 1e-4 .. 0.2 times the rated conductance Q / p_s (a land's flow
+    fully open at the supply pressure, over that pressure), from 0.01 of it."""
     out = []
+    p_s = _supply_pressure(system, ctx)
+    for v in _of_type(system, va.DirectionalValve43):
+        n, G = v.name, _rated_flow(v, p_s) / p_s
+        g0 = v.params["G_leak"].value
+        x0 = g0 if g0 > 0 else 0.01 * G
+        out.append(Candidate(
+            "valve_underlap", n, f"null leakage (land clearance) of directional valve '{n}'",
+            [FitParam(f"{n}.G_leak", min(1e-4 * G, x0), max(0.2 * G, 10 * x0), x0,
+                      limit=(0.0, INF))], None,
+            lambda val, n=n: {"clearance_leakage": val[f"{n}.G_leak"]}, (), ("Pa", "m", "N"),
+            complexity=0 if g0 > 0 else 1))
     for v in _of_type(system, hy.ServoValve4Way):
         n, Ap = v.name, v.params["A_port"].value
         a0 = v.params["A_leak"].value
@@ -1348,13 +1377,14 @@ def valve_underlap(system: System, ctx: Context) -> list[Candidate]:
 @effect("supply_sag")
 def supply_sag(system: System, ctx: Context) -> list[Candidate]:
     """The supply pressure sagging under flow, between a PressureSource and the valve it
-    feeds directly: a LaminarResistance R [Pa s/m3] on the scale R0 = p_s / Q (the drop of
-    the whole supply pressure at the valve's rated flow), 1e-4 R0 .. 10 R0 from 0.1 R0, and a
-    volume of twice the cylinders' chamber volume (the Volume default without cylinders)."""
+    feeds directly (a servo or a directional 4-way valve): a LaminarResistance R [Pa s/m3] on
+    the scale R0 = p_s / Q (the drop of the whole supply pressure at the valve's rated flow),
+    1e-4 R0 .. 10 R0 from 0.1 R0, and a volume of twice the cylinders' chamber volume (the
+    Volume default without cylinders)."""
     out = []
     cyl_v = [c.params["V_0"].value for c in _of_type(system, hy.DoubleActingCylinder)]
     V = 2 * sum(cyl_v) if cyl_v else hy.Volume.param_declarations()["V"].default
-    for v in _of_type(system, hy.ServoValve4Way):
+    for v in _of_type(system, FOUR_WAY_VALVES):
         partners = system.connections_of(v.port_P)
         if len(partners) != 1 or not isinstance(partners[0].owner, hy.PressureSource):
             continue
