@@ -6,8 +6,9 @@ one recording per effect of the demonstration rig, one size each, mostly the fat
 These cases were written down in session 9, after the engine's rules of that session were
 fixed, and were run once: their results are reported as they came out, not used to change a
 rule.  Each differs from its proof case in at least two of: the machine (the rig fed by a
-power unit through hoses, examples/hpu_rig.py), the place of the effect, its size, the
-excitation and the profile's seed.  Friction is off in truth and model (the friction-on
+power unit through hoses, examples/hpu_rig.py; in session 14 a circuit built from parts,
+examples/parts_rig.py), the place of the effect, its size, the excitation and the
+profile's seed.  Friction is off in truth and model (the friction-on
 cases are the proof table's).
 
 Pass: the top answer is the concealed effect, its principal parameter lies within 20 % of the
@@ -27,6 +28,7 @@ import time
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "examples"))
 from demo_rig import build_rig  # noqa: E402
 from hpu_rig import build_hpu_rig  # noqa: E402
+from parts_rig import parts_rig  # noqa: E402
 from rig_recordings import (answer_verdict, fit_cell, improvement, record,  # noqa: E402
                             top_answer)
 
@@ -70,6 +72,20 @@ def _coulomb(s, F_c, F_v):
     return s
 
 
+def _parts_friction(s, F_c, F_v):
+    g = s.add(tr.Fixed("true_housing"))
+    f = s.add(tr.StribeckFriction("true_friction", F_s=F_c, F_c=F_c, F_v=F_v, c_v=1.0,
+                                  v_th=1e-3))
+    s.connect(g.flange, f.flange_a)
+    s.connect(f.flange_b, s["rod"].flange)
+    return s
+
+
+def _parts_play(s, gap):
+    s.insert(tr.Play("true_play", g=gap), "loadcell.flange_b", "load.flange_a")
+    return s
+
+
 #: name: (truth builder, model builder, excitation, seed, effect, parameter, truth, model
 #: value or None (then the truth is compared with the fitted value itself))
 CASES = {
@@ -96,6 +112,21 @@ CASES = {
                   lambda: _demo("model"), "sweep", 0, "play", "gap", 0.4e-3, None),
     "heavy_friction": (lambda: _coulomb(_demo("truth"), 500.0, 100.0), lambda: _demo("model"),
                        "sine", 0, "friction", "coulomb", 500.0, None),
+    # session 14: a circuit from parts (examples/parts_rig.py: no cylinder class, a PID, a
+    # spring-damper load), written down before the first run and run once at 4 s
+    "parts_friction": (lambda: _parts_friction(parts_rig(), 250.0, 300.0), parts_rig, "sine",
+                       0, "friction", "coulomb", 250.0, None),
+    "parts_dead_time": (lambda: _delay(parts_rig(), 6e-3, lambda s: s["ctrl"].y,
+                                       lambda s: s["valve"].u),
+                        parts_rig, "sweep", 0, "dead_time", "delay", 6e-3, None),
+    "parts_gain": (lambda: _valve_gain(parts_rig(), 0.8), parts_rig, "fatigue", 0, "gain",
+                   "factor", 0.8, 1.0),
+    "parts_play": (lambda: _parts_play(parts_rig(), 0.3e-3), parts_rig, "fatigue", 0, "play",
+                   "gap", 0.3e-3, None),
+    "parts_leakage": (lambda: parts_rig(C_leak=3e-12), parts_rig, "fatigue", 0, "leakage",
+                      "coefficient", 3e-12, None),
+    "parts_air": (lambda: parts_rig(air=0.02, P_s=5e6), lambda: parts_rig(P_s=5e6),
+                  "wide_sweep", 0, "entrained_air", "air_fraction", 0.02, None),
 }
 
 

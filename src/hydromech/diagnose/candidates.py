@@ -1312,7 +1312,10 @@ def _piston_leakage(system: System, p_s: float, v_typ: float) -> list[Candidate]
     piston vents to), fitted as its resistance R = 1 / C over the cylinder's range of C
     and reported as the coefficient C [m3/(s Pa)]; one added before is refitted."""
     out = []
+    g = _graph(system)
     for piston in _of_type(system, hy.Piston):
+        if piston.port_B in _connection_set(system, piston.port_A, g):
+            continue                # both sides on one node: a leak there carries nothing
         n = piston.name
         name = f"leak_{_slug(n)}"
         valve = _valve_of(system, (piston.port_A, piston.port_B))
