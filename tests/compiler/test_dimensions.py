@@ -170,6 +170,7 @@ _ARGS = {
     "Line": [dict(n=2, ends=e, friction=f) for e in ln.END_LAYOUTS for f in ("blasius", "laminar")],
     "PositionSource": [{}, dict(exact=True)],
     "Play": [{}, dict(damping_pulls=False)],
+    "PistonChamber": [{}, dict(grows=False, air_fraction=0.01)],
     "PID": [{}, dict(error_input=False)],
     "ThesisController": [{}, dict(error_input=False)],
     # a Moog G761-like datasheet: 38 l/min at 35 bar per land, -90 deg at 120 Hz

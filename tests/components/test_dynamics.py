@@ -74,6 +74,69 @@ def test_volume_with_entrained_air_charges_as_the_quadrature_of_its_air_law(expo
     assert res["p"][20] < 0.5 * dry["p"][20]
 
 
+class CylinderFromParts(hydromech.Component):
+    """A double-acting cylinder composed of two PistonChambers (one growing, one shrinking
+    with the rod position) and EndStops, its values bound to its own parameters: the parts
+    DoubleActingCylinder writes out by hand (C_leak = 0)."""
+    A_p = hydromech.Param(5.497e-4, "m2", "piston area")
+    V_0 = hydromech.Param(1.37e-4, "m3", "chamber volume at the centre")
+    E = hydromech.Param(1.295e9, "Pa", "bulk modulus")
+    S = hydromech.Param(0.125, "m", "half stroke")
+    K_stop = hydromech.Param(1e9, "N/m", "end-stop stiffness")
+    D_stop = hydromech.Param(1e5, "N s/m", "end-stop damping")
+    p_A0 = hydromech.Option(0.0, "Pa", "start pressure of chamber A")
+    p_B0 = hydromech.Option(0.0, "Pa", "start pressure of chamber B")
+
+    def setup(self):
+        a = self.add(hy.PistonChamber("chamber_A", A=self.A_p, V_0=self.V_0, E=self.E,
+                                      grows=True, p0=self.p_A0))
+        b = self.add(hy.PistonChamber("chamber_B", A=self.A_p, V_0=self.V_0, E=self.E,
+                                      grows=False, p0=self.p_B0))
+        stops = self.add(tr.EndStops("stops", S=self.S, K=self.K_stop, D=self.D_stop))
+        self.connect(a.flange, b.flange, stops.flange)
+        self.expose("port_A", a.port)
+        self.expose("port_B", b.port)
+        self.expose("flange", a.flange)
+
+
+def _closed_cylinder(cyl, m=10.0, name="closed"):
+    s = System(name)
+    s.add(cyl)
+    mass = s.add(tr.Mass("m", m=m))
+    s.connect(cyl.flange, mass.flange)
+    s.add_output("x", mass.s, unit="m")
+    return s
+
+
+@pytest.mark.parametrize("S", [0.125, 1e-3])
+def test_a_cylinder_from_chambers_and_stops_moves_as_the_cylinder_class(export, S):
+    """Chambers started at 150 / 60 bar with closed ports push a 10 kg rod: the composite
+    of PistonChambers and EndStops follows DoubleActingCylinder's trajectory (the same
+    physics, written once per part), through the large, nonlinear oil-column swing (S =
+    0.125 m: a 1.7 mm swing) and into the end stop (S = 1 mm)."""
+    kw = dict(p_A0=150e5, p_B0=60e5, S=S)
+    ref = export(_closed_cylinder(hy.DoubleActingCylinder("cyl", **kw), name="by_class"))
+    parts = export(_closed_cylinder(CylinderFromParts("cyl", **kw), name="by_parts"))
+    opts = dict(stop_time=0.05, output=["x"], output_interval=1e-4, tolerance=1e-10)
+    a, b = hydromech.simulate(ref, **opts), hydromech.simulate(parts, **opts)
+    span = np.ptp(a["x"])
+    assert span > (1e-3 if S < 0.01 else 1e-4)
+    assert np.max(np.abs(a["x"] - b["x"])) < 1e-6 * span
+    if S < 0.01:
+        assert np.max(b["x"]) > S                   # pressed into the stop
+
+
+def test_a_cylinder_from_chambers_rings_at_the_oil_column_frequency(export):
+    """Small swing about the centre with equal chamber pressures: omega = sqrt(2 A^2 E /
+    (V_0 m)), the closed form of the two oil columns in parallel."""
+    fmu = export(_closed_cylinder(CylinderFromParts("cyl", p_A0=105e5, p_B0=105e5)))
+    r = hydromech.simulate(fmu, stop_time=0.1, output=["x"], output_interval=2e-5,
+                           tolerance=1e-9, start_values={"m.v": 0.01})
+    f = frequency(r["time"], r["x"])
+    assert f == pytest.approx(np.sqrt(2 * A_P**2 * E_OIL / (1.37e-4 * 10.0)) / (2 * np.pi),
+                              rel=1e-5)
+
+
 def cylinder_pushed_into_its_stop(F=1e5):
     """Rod pushed outwards with both chambers open to the tank: only the stop holds it."""
     s = System("stop")

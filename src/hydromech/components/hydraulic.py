@@ -245,6 +245,59 @@ class Piston(Component):
                 Eq(self.flange.f, -(self.port_A.p - self.port_B.p) * self.A)]
 
 
+class PistonChamber(Component):
+    """The oil chamber of a cylinder, one wall of which is the piston: a translational-
+    hydraulic converter with a compressible, position-dependent volume [@Simscape
+    Translational Mechanical Converter (IL)].  With x = flange.s
+    [m], sigma = +1 (``grows``: the chamber grows as x increases, chamber A of a cylinder) or
+    -1 (chamber B), Q the flow into port [m3/s]:
+
+        V = V_0 + sigma A x,    p' = E_eff(p) / V (Q - sigma A x'),    flange.f = -sigma p A
+
+    so the oil pushes the piston with p A out of the chamber.  Two of them on one flange,
+    one of each sign, are the chambers of a double-acting cylinder (DoubleActingCylinder's
+    equations).  V must stay positive: keep |x| below V_0 / A (the stroke's end stops).
+
+    Parameters:
+        A [m2]     piston area on this side (> 0)
+        V_0 [m3]   chamber volume at x = 0, dead and line volume included (> 0)
+        E [Pa]     bulk modulus of the air-free oil (> 0; default from ``fluid``)
+    Options: grows (True: sigma = +1; False: -1); p0 [Pa] start value of p; fluid; the
+        entrained-air options of Volume (air_fraction, n_poly, p_atm, p_min)
+    Variables: p [Pa] chamber pressure, V [m3] chamber volume
+    Ports: port (hydraulic), flange (the piston, translational)
+    """
+    A = Param(5.497e-4, "m2", "piston area", min=0.0, min_inclusive=False)
+    V_0 = Param(1.37e-4, "m3", "chamber volume at x = 0", min=0.0, min_inclusive=False,
+                fit=(0.3, 3.0))
+    E = Param(1.295e9, "Pa", "bulk modulus of the oil", min=0.0, min_inclusive=False,
+              fit=(0.3, 2.0))
+
+    grows = Option(True, description="the chamber grows as flange.s increases (chamber A); "
+                   "False: it shrinks (chamber B)")
+    p0 = Option(0.0, "Pa", "initial pressure (start value of p)", start_of="p")
+    fluid = fluid_option()
+    air_fraction, n_poly, p_atm, p_min = air_options()
+    fluid_fields = _COMPLIANCE_FIELDS
+    bulk_modulus = Volume.bulk_modulus
+
+    def setup(self):
+        self.port = self.add_port(HydraulicPort, "port")
+        self.flange = self.add_port(Flange, "flange")
+        self.p = self.variable("p", "Pa", "chamber pressure", start=self.p0, nominal=1e7,
+                               state_select="prefer", min=-P_ATM)
+        self.V = self.variable("V", "m3", "chamber volume", nominal=1e-4)
+
+    def equations(self):
+        sigma = 1 if self.grows else -1
+        x = self.flange.s
+        return [Eq(self.port.p, self.p),
+                Eq(self.V, self.V_0 + sigma * self.A * x),
+                Eq(self.der(self.p), self.bulk_modulus(self.p) / self.V
+                   * (self.port.q - sigma * self.A * self.der(x))),
+                Eq(self.flange.f, -sigma * self.p * self.A)]
+
+
 class SingleActingCylinder(Component):
     """Single-acting cylinder as a composite of library parts: a compressible chamber
     (Volume ``chamber``), a Piston ``piston`` whose port_A side is that chamber, and the

@@ -543,6 +543,35 @@ class HardStop(Component):
                 Eq(self.flange.f, -self.F)]
 
 
+class EndStops(Component):
+    """The two end stops of a stroke, at s = -S and s = +S in the housing (the stops of a
+    cylinder), acting on flange as HardStop does with s_min = -S, s_max = S; unlike HardStop's
+    stop positions, the half stroke S is a tunable parameter, so a composite can bind it to
+    its own (``EndStops("stops", S=self.S)``).
+
+        F = -K (s - S) - D s'   for s > S,    F = -K (s + S) - D s'   for s < -S,   else 0
+
+    Parameters:
+        S [m]       half stroke (> 0)
+        K [N/m]     contact stiffness (>= 0)
+        D [N s/m]   contact damping (>= 0)
+    Variables: F [N] force of the stops on the flange
+    Ports: flange
+    """
+    S = Param(0.125, "m", "half stroke (stops at -S and +S)", min=0.0, min_inclusive=False)
+    K = Param(1e9, "N/m", "contact stiffness", min=0.0)
+    D = Param(1e5, "N s/m", "contact damping", min=0.0)
+
+    def setup(self):
+        self.flange = self.add_port(Flange, "flange")
+        self.F = self.variable("F", "N", "force of the stops on the flange", nominal=1e3)
+
+    def equations(self):
+        s, v = self.flange.s, self.der(self.flange.s)
+        return [Eq(self.F, stop_force(s, v, -self.S, self.S, self.K, self.D)),
+                Eq(self.flange.f, -self.F)]
+
+
 class PositionSource(Component):
     """Flange driven to the position of the signal s_ref [m].
 
