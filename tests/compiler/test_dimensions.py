@@ -171,6 +171,9 @@ _ARGS = {
     "PositionSource": [{}, dict(exact=True)],
     "Play": [{}, dict(damping_pulls=False)],
     "PistonChamber": [{}, dict(grows=False, air_fraction=0.01)],
+    # the build-time air law (from a Fluid or the option) with its pressures in Pa
+    "Volume": [{}, dict(air_fraction=0.01, n_poly=1.2)],
+    "DoubleActingCylinder": [{}, dict(air_fraction=0.01)],
     "PID": [{}, dict(error_input=False)],
     "ThesisController": [{}, dict(error_input=False)],
     # a Moog G761-like datasheet: 38 l/min at 35 bar per land, -90 deg at 120 Hz

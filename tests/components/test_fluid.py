@@ -152,3 +152,29 @@ def test_the_fluid_bulk_modulus_shifts_the_oil_column_frequency_as_sqrt_E():
         assert f[E] == pytest.approx(math.sqrt(2 * E * A_p**2 / (V_0 * 20.0)) / (2 * math.pi),
                                      rel=1e-6)
     assert f[1.6e9] / f[1.0e9] == pytest.approx(np.sqrt(1.6), rel=1e-6)
+
+
+def test_a_circuit_whose_fluid_carries_air_compiles_and_charges_as_the_parametric_volume(
+        tmp_path):
+    """Air given once with the Fluid (build-time) reaches the Volume's equation, passes the
+    unit check (its pressures in Pa: before, p + 101325.0 mixed a pressure with a bare
+    number and every such circuit failed to compile) and charges through a line exactly as
+    an EntrainedAirVolume with the same values as parameters."""
+    import hydromech
+
+    def circuit(name, vol):
+        s = System(name, fluid=Fluid(E=1.4e9, air_fraction=0.02, n_poly=1.2))
+        src = s.add(hy.PressureSource("src", p=50e5))
+        line = s.add(hy.LaminarResistance("line", R=1e11))
+        v = s.add(vol)
+        s.connect(src.port, line.port_a)
+        s.connect(line.port_b, v.port)
+        s.add_output("p", v.p, unit="Pa")
+        return s.export_fmu(tmp_path / f"{name}.fmu")
+
+    built = circuit("build_time", hy.Volume("vol", V=1e-4))
+    param = circuit("parametric", hy.EntrainedAirVolume("vol", V=1e-4))
+    opts = dict(stop_time=0.1, output=["p"], output_interval=1e-3, tolerance=1e-10)
+    a, b = hydromech.simulate(built, **opts), hydromech.simulate(param, **opts)
+    assert a["p"][50] > 1e5
+    assert np.max(np.abs(a["p"] - b["p"])) < 1e-6 * 50e5

@@ -218,7 +218,7 @@ def test_a_bound_parameter_is_the_composites_in_the_equations():
     cyl = BoundCylinder("cyl")
     chamber = cyl.children["chamber"]
     assert chamber.V is cyl.V_0                       # the equations use the composite's
-    assert "V" not in chamber.params and set(chamber.params) == {"E"}
+    assert "V" not in chamber.params and set(chamber.params) == {"E", "p_atm", "p_min"}
     b = chamber.bindings["V"]
     assert b.bound_to is cyl.params["V_0"] and b.unit == "m3" and b.min == 0.0
     model = _bound_cylinder_on_a_mass(True).compile()
@@ -350,7 +350,8 @@ def test_a_binding_passes_through_the_levels_and_survives_copy_and_pickle():
     mid, chamber = outer.children["mid"], outer.children["mid"].children["chamber"]
     assert mid.V_m is outer.V_0 and chamber.V is outer.V_0
     assert chamber.bindings["V"].bound_to is outer.params["V_0"]
-    assert {str(p) for p in s.compile().params} == {"o.V_0", "o.mid.chamber.E"}
+    assert {str(p) for p in s.compile().params} == {"o.V_0", "o.mid.chamber.E",
+                                                    "o.mid.chamber.p_atm", "o.mid.chamber.p_min"}
     for c in (s.copy("copied"), pickle.loads(pickle.dumps(s))):
         o, ch = c["o"], c["o.mid.chamber"]
         assert ch.bindings["V"].bound_to is o.params["V_0"]   # the copy's own target

@@ -24,17 +24,20 @@ def fluid_option():
 
 
 def air_options():
-    """The build-time entrained-air options (air_fraction, n_poly, p_atm, p_min) of Volume and
-    DoubleActingCylinder."""
+    """The entrained-air declarations of Volume, PistonChamber and DoubleActingCylinder: the
+    build-time options air_fraction and n_poly (air_fraction = 0, the default, gives the
+    constant-E equations, without the law), and the parameters p_atm and p_min [Pa] of the
+    law (parameters, so the law's pressures carry their unit through the unit check; with
+    no air they are in no equation)."""
     return (
         Option(0.0, "", "entrained air volume fraction at atmospheric pressure "
                "(build-time; 0: constant bulk modulus E)", min=0.0, max=1.0,
                max_inclusive=False),
         Option(1.0, "", "polytropic index of the entrained air", min=1.0, max=1.4),
-        Option(P_ATM, "Pa", "atmospheric pressure of the air law", min=0.0,
-               min_inclusive=False),
-        Option(1e3, "Pa", "absolute pressure floor of the air law", min=0.0,
-               min_inclusive=False))
+        Param(P_ATM, "Pa", "atmospheric pressure of the air law", min=0.0,
+              min_inclusive=False),
+        Param(1e3, "Pa", "absolute pressure floor of the air law", min=0.0,
+              min_inclusive=False))
 
 
 #: the fluid fields of a component with oil compliance (Volume, cylinders)
@@ -150,14 +153,15 @@ class Volume(Component):
 
     Without entrained air (air_fraction = 0, the default) E_eff = E, constant.  With an air
     fraction it is the air-oil law of ``fluid.entrained_air_bulk_modulus`` (the one of
-    EntrainedAirCylinder), its air_fraction, n_poly, p_atm, p_min being build-time options.
+    EntrainedAirCylinder), its air_fraction and n_poly being build-time options.
 
     Parameters:
-        V [m3]     volume (> 0)
-        E [Pa]     bulk modulus of the air-free oil (> 0; default from ``fluid``)
-    Options: p0 [Pa] start value of p; fluid (a Fluid: the defaults of E and of the air
-        options); air_fraction [-] (>= 0, < 1, default 0), n_poly [-], p_atm [Pa], p_min [Pa]:
-        the entrained-air law
+        V [m3]       volume (> 0)
+        E [Pa]       bulk modulus of the air-free oil (> 0; default from ``fluid``)
+        p_atm [Pa]   atmospheric pressure of the air law (> 0; default from ``fluid``)
+        p_min [Pa]   absolute pressure floor of the air law (> 0)
+    Options: p0 [Pa] start value of p; fluid (a Fluid: the defaults of E and of the air);
+        air_fraction [-] (>= 0, < 1, default 0), n_poly [-]: the entrained-air law
     Variables: p [Pa] (start via p0)
     Ports: port
     """
@@ -262,8 +266,9 @@ class PistonChamber(Component):
         A [m2]     piston area on this side (> 0)
         V_0 [m3]   chamber volume at x = 0, dead and line volume included (> 0)
         E [Pa]     bulk modulus of the air-free oil (> 0; default from ``fluid``)
+        p_atm, p_min [Pa]   the air law's pressures, as on Volume
     Options: grows (True: sigma = +1; False: -1); p0 [Pa] start value of p; fluid; the
-        entrained-air options of Volume (air_fraction, n_poly, p_atm, p_min)
+        entrained-air options of Volume (air_fraction, n_poly)
     Variables: p [Pa] chamber pressure, V [m3] chamber volume
     Ports: port (hydraulic), flange (the piston, translational)
     """
@@ -364,9 +369,10 @@ class DoubleActingCylinder(Component):
         K_stop [N/m]         end-stop contact stiffness (>= 0)
         D_stop [N s/m]       end-stop contact damping (>= 0)
         C_leak [m3/(s Pa)]   cross-piston leakage coefficient, A to B (>= 0, default 0)
-    Options: p_A0, p_B0 [Pa] start pressures; fluid (a Fluid: the defaults of E and of the air
-        options); air_fraction [-] (default 0: constant E), n_poly, p_atm, p_min: a build-time
-        entrained-air law as on Volume (EntrainedAirCylinder makes them fittable parameters)
+        p_atm, p_min [Pa]    the air law's atmospheric pressure and absolute floor (> 0)
+    Options: p_A0, p_B0 [Pa] start pressures; fluid (a Fluid: the defaults of E and of the
+        air); air_fraction [-] (default 0: constant E), n_poly: a build-time entrained-air
+        law as on Volume (EntrainedAirCylinder makes them fittable parameters)
     Variables: p_A, p_B [Pa] chamber pressures (start via p_A0, p_B0), x [m] rod position,
         v [m/s] rod velocity, F_stop [N] end-stop force on the rod, q_leak [m3/s] leakage A -> B
     Ports: port_A, port_B (hydraulic), flange (rod, translational)

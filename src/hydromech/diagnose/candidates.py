@@ -1226,7 +1226,6 @@ def _air_volume(old: hy.Volume) -> hy.EntrainedAirVolume:
     and air law (a build-time fraction becomes the parameter's value)."""
     p = {k: v.value for k, v in old.params.items()}
     return hy.EntrainedAirVolume(old.name, p0=old.vars["p"].start, n_poly=old.n_poly,
-                                 p_atm=old.p_atm, p_min=old.p_min,
                                  air_fraction=old.air_fraction, **p)
 
 
