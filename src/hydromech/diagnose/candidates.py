@@ -80,8 +80,8 @@ from ..components import hydraulic as hy
 from ..components import rotational as ro
 from ..components import signal as sg
 from ..components import structure as st
-from ..components import valves as va
 from ..components import translational as tr
+from ..components import valves as va
 from ..core.connectors import RealInput, RealOutput
 from ..core.system import System
 from ..core.variables import ParamInfo
@@ -1282,12 +1282,14 @@ def leakage(system: System, ctx: Context) -> list[Candidate]:
     motors = _of_type(system, ro.RotaryHydraulicMotor)
     w_typ = angular_speed_scale(system, ctx)[1] if motors else 0.0
     # (component, the flow on which to scale C without a valve: the displaced volume per
-    # second at the typical speed, the channels' units its mismatch shows in)
-    own = [(c, c.params["A_p"].value * v_typ, ("Pa", "m"))
+    # second at the typical speed, the channels' units its mismatch shows in, what it is)
+    own = [(c, c.params["A_p"].value * v_typ, ("Pa", "m"),
+            f"cross-piston leakage in cylinder '{c.name}'")
            for c in _of_type(system, hy.DoubleActingCylinder)]
-    own += [(c, c.params["D"].value * w_typ, ("Pa", "rad")) for c in motors
-            if "C_leak" in c.params and "D" in c.params]
-    for comp, q_typ, units in own:
+    own += [(c, c.params["D"].value * w_typ, ("Pa", "rad"),
+             f"internal leakage in motor '{c.name}'")
+            for c in motors if "C_leak" in c.params and "D" in c.params]
+    for comp, q_typ, units, what in own:
         n = comp.name
         valve = _valve_of(system, (comp.port_A, comp.port_B))
         Q = _rated_flow(valve, p_s) if valve else q_typ
@@ -1296,8 +1298,6 @@ def leakage(system: System, ctx: Context) -> list[Candidate]:
         lo, hi, x0 = 1e-4 * C, C, 1e-2 * C
         if c0 > 0:
             lo, hi, x0 = min(lo, 0.1 * c0), max(hi, 10 * c0), c0
-        what = (f"cross-piston leakage in cylinder '{n}'" if units[1] == "m"
-                else f"internal leakage in motor '{n}'")
         out.append(Candidate(
             "leakage", n, what, [FitParam(f"{n}.C_leak", lo, hi, x0, limit=(0.0, INF))], None,
             lambda v, n=n: {"coefficient": v[f"{n}.C_leak"]}, ("pressure peak",), units,
