@@ -213,9 +213,7 @@ class EntrainedAirVolume(Volume):
     air_fraction = Param(0.0, "", "entrained air volume fraction at atmospheric pressure",
                          min=0.0, max=1.0, max_inclusive=False)
     n_poly = Param(1.0, "", "polytropic index of the air", min=1.0, max=1.4)
-    p_atm = Param(P_ATM, "Pa", "atmospheric pressure", min=0.0, min_inclusive=False)
-    p_min = Param(1e3, "Pa", "absolute pressure floor of the air law", min=0.0,
-                  min_inclusive=False)
+    # p_atm and p_min: Volume's parameters
 
     def bulk_modulus(self, p):
         """E_eff [Pa] at gauge pressure p [Pa]: the air law with this volume's (tunable)
@@ -469,9 +467,7 @@ class EntrainedAirCylinder(DoubleActingCylinder):
     air_fraction = Param(0.0, "", "entrained air volume fraction at atmospheric pressure",
                          min=0.0, max=1.0, max_inclusive=False)
     n_poly = Param(1.0, "", "polytropic index of the air", min=1.0, max=1.4)
-    p_atm = Param(1.01325e5, "Pa", "atmospheric pressure", min=0.0, min_inclusive=False)
-    p_min = Param(1e3, "Pa", "absolute pressure floor of the air law", min=0.0,
-                  min_inclusive=False)
+    # p_atm and p_min: DoubleActingCylinder's parameters
 
     def bulk_modulus(self, p):
         """E_eff [Pa] at gauge pressure p [Pa] (see the class docstring): the law of
