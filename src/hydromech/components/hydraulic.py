@@ -6,6 +6,7 @@ Hydraulic ports carry pressure p [Pa] (across) and volume flow q [m3/s] into the
 """
 from __future__ import annotations
 
+import sympy as sp
 from sympy import Eq, Max, Rational, pi, sqrt
 
 from ..core import Component, Flange, HydraulicPort, ModelError, Option, Param
@@ -38,6 +39,18 @@ def air_options():
               min_inclusive=False),
         Param(1e3, "Pa", "absolute pressure floor of the air law", min=0.0,
               min_inclusive=False))
+
+
+def oil_bulk_modulus(comp, p):
+    """Bulk modulus [Pa] of the oil of ``comp`` (a component with E, air_fraction, n_poly,
+    p_atm and p_min) at gauge pressure p [Pa]: the constant E when air_fraction is the
+    build-time option 0, else fluid.entrained_air_bulk_modulus with the component's values
+    (numbers for the option, FMU parameters when air_fraction is a Param, as on
+    EntrainedAirVolume and EntrainedAirCylinder)."""
+    if not isinstance(comp.air_fraction, sp.Basic) and comp.air_fraction == 0:
+        return comp.E
+    return entrained_air_bulk_modulus(comp.E, p, comp.air_fraction, comp.n_poly,
+                                      comp.p_atm, comp.p_min)
 
 
 #: the fluid fields of a component with oil compliance (Volume, cylinders)
@@ -176,11 +189,8 @@ class Volume(Component):
     fluid_fields = _COMPLIANCE_FIELDS
 
     def bulk_modulus(self, p):
-        """Bulk modulus [Pa] at gauge pressure p [Pa]: E, or the entrained-air law."""
-        if self.air_fraction == 0:
-            return self.E
-        return entrained_air_bulk_modulus(self.E, p, self.air_fraction, self.n_poly,
-                                          self.p_atm, self.p_min)
+        """Bulk modulus [Pa] at gauge pressure p [Pa]: see oil_bulk_modulus."""
+        return oil_bulk_modulus(self, p)
 
     def setup(self):
         self.port = self.add_port(HydraulicPort, "port")
@@ -213,13 +223,8 @@ class EntrainedAirVolume(Volume):
     air_fraction = Param(0.0, "", "entrained air volume fraction at atmospheric pressure",
                          min=0.0, max=1.0, max_inclusive=False)
     n_poly = Param(1.0, "", "polytropic index of the air", min=1.0, max=1.4)
-    # p_atm and p_min: Volume's parameters
-
-    def bulk_modulus(self, p):
-        """E_eff [Pa] at gauge pressure p [Pa]: the air law with this volume's (tunable)
-        parameters."""
-        return entrained_air_bulk_modulus(self.E, p, self.air_fraction, self.n_poly,
-                                          self.p_atm, self.p_min)
+    # p_atm and p_min: Volume's parameters; bulk_modulus: Volume's, which gives the law for a
+    # parameter air_fraction
 
 
 class Piston(Component):
@@ -421,12 +426,9 @@ class DoubleActingCylinder(Component):
         self.q_leak = self.variable("q_leak", "m3/s", "cross-piston leakage A -> B", nominal=1e-6)
 
     def bulk_modulus(self, p):
-        """Bulk modulus [Pa] of the oil in a chamber at gauge pressure p [Pa]: constant E, or
-        the entrained-air law when the air_fraction option is > 0."""
-        if self.air_fraction == 0:
-            return self.E
-        return entrained_air_bulk_modulus(self.E, p, self.air_fraction, self.n_poly,
-                                          self.p_atm, self.p_min)
+        """Bulk modulus [Pa] of the oil in a chamber at gauge pressure p [Pa]: see
+        oil_bulk_modulus."""
+        return oil_bulk_modulus(self, p)
 
     def equations(self):
         A_p, V_0, x, v = self.A_p, self.V_0, self.x, self.v
@@ -467,13 +469,8 @@ class EntrainedAirCylinder(DoubleActingCylinder):
     air_fraction = Param(0.0, "", "entrained air volume fraction at atmospheric pressure",
                          min=0.0, max=1.0, max_inclusive=False)
     n_poly = Param(1.0, "", "polytropic index of the air", min=1.0, max=1.4)
-    # p_atm and p_min: DoubleActingCylinder's parameters
-
-    def bulk_modulus(self, p):
-        """E_eff [Pa] at gauge pressure p [Pa] (see the class docstring): the law of
-        fluid.entrained_air_bulk_modulus with this cylinder's (tunable) parameters."""
-        return entrained_air_bulk_modulus(self.E, p, self.air_fraction, self.n_poly,
-                                          self.p_atm, self.p_min)
+    # p_atm and p_min: DoubleActingCylinder's parameters; bulk_modulus: its method, which
+    # gives the law for a parameter air_fraction
 
 
 def four_land_flows(valve, A_plus, A_minus) -> list:

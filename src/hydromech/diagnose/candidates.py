@@ -1144,13 +1144,8 @@ def entrained_air(system: System, ctx: Context) -> list[Candidate]:
     for cyl in _of_type(system, hy.DoubleActingCylinder):
         n = cyl.name
         if isinstance(cyl, hy.EntrainedAirCylinder):
-            a0 = cyl.params["air_fraction"].value
-            out.append(Candidate(
-                "entrained_air", n, f"entrained air in the oil of '{n}'",
-                [FitParam(f"{n}.air_fraction", min(1e-5, a0 or 1e-5), 0.3, max(a0, 1e-3),
-                          limit=(0.0, 1.0))], None,
-                lambda v, n=n: {"air_fraction": v[f"{n}.air_fraction"]}, (), ("Pa", "N", "m"),
-                complexity=0))
+            out.append(_air_refit(n, f"entrained air in the oil of '{n}'",
+                                  cyl.params["air_fraction"].value))
             continue
 
         def build(s, n=n):
@@ -1160,12 +1155,35 @@ def entrained_air(system: System, ctx: Context) -> list[Candidate]:
             s.replace(n, hy.EntrainedAirCylinder(n, p_A0=old.vars["p_A"].start,
                                                  p_B0=old.vars["p_B"].start, **p))
             return s
+        key = f"{n}.air_fraction"
         out.append(Candidate(
             "entrained_air", n, f"entrained air in the oil of cylinder '{n}' (pressure-"
-            "dependent stiffness)", [FitParam(f"{n}.air_fraction", 1e-5, 0.3, 5e-3,
-                                              limit=(0.0, 1.0))], build,
-            lambda v, n=n: {"air_fraction": v[f"{n}.air_fraction"]}, (), ("Pa", "N", "m")))
+            "dependent stiffness)", [_air_param(key, 0.0, 5e-3)], build, _air_translate(key),
+            (), AIR_UNITS))
     return out
+
+
+#: the channel units through which entrained air shows (pressure, force, position)
+AIR_UNITS = ("Pa", "N", "m")
+
+
+def _air_param(key: str, a0: float, start: float) -> FitParam:
+    """The fitted air volume fraction [-] ``key``: range 1e-5 .. 0.3 (reaching down to a
+    smaller present value a0), limit 0 .. 1, started at a0 or at ``start`` if a0 is less."""
+    return FitParam(key, min(1e-5, a0 or 1e-5), 0.3, max(a0, start), limit=(0.0, 1.0))
+
+
+def _air_translate(key: str):
+    """The report's translation of a fitted air fraction: {"air_fraction": value}."""
+    return lambda v, key=key: {"air_fraction": v[key]}
+
+
+def _air_refit(where: str, what: str, a0: float) -> Candidate:
+    """The refit of the air fraction [-] a0 a component of the model already has (an
+    EntrainedAirVolume or EntrainedAirCylinder named ``where``): no structural change."""
+    key = f"{where}.air_fraction"
+    return Candidate("entrained_air", where, what, [_air_param(key, a0, 1e-3)], None,
+                     _air_translate(key), (), AIR_UNITS, complexity=0)
 
 
 def _volume_air(system: System) -> list[Candidate]:
@@ -1179,13 +1197,7 @@ def _volume_air(system: System) -> list[Candidate]:
         n = vol.name
         what = f"entrained air in the oil of volume '{n}' (pressure-dependent stiffness)"
         if isinstance(vol, hy.EntrainedAirVolume):
-            a0 = vol.params["air_fraction"].value
-            out.append(Candidate(
-                "entrained_air", n, what,
-                [FitParam(f"{n}.air_fraction", min(1e-5, a0 or 1e-5), 0.3, max(a0, 1e-3),
-                          limit=(0.0, 1.0))], None,
-                lambda v, n=n: {"air_fraction": v[f"{n}.air_fraction"]}, (), ("Pa", "N", "m"),
-                complexity=0))
+            out.append(_air_refit(n, what, vol.params["air_fraction"].value))
             continue
         plain.append(vol)
         a0 = vol.air_fraction            # a build-time fraction becomes the fitted one's start
@@ -1194,12 +1206,10 @@ def _volume_air(system: System) -> list[Candidate]:
             s = s.copy()
             s.replace(n, _air_volume(s[n]))
             return s
+        key = f"{n}.air_fraction"
         out.append(Candidate(
-            "entrained_air", n, what,
-            [FitParam(f"{n}.air_fraction", min(1e-5, a0 or 1e-5), 0.3, max(a0, 5e-3),
-                      limit=(0.0, 1.0))], build,
-            lambda v, n=n: {"air_fraction": v[f"{n}.air_fraction"]}, (), ("Pa", "N", "m"),
-            complexity=0 if a0 > 0 else 1))
+            "entrained_air", n, what, [_air_param(key, a0, 5e-3)], build, _air_translate(key),
+            (), AIR_UNITS, complexity=0 if a0 > 0 else 1))
     if len(plain) > 1:
         # the air comes with the oil, so it is in every volume of the circuit at once: one
         # fraction for all of them (the chambers of a cylinder built from parts)
@@ -1211,12 +1221,11 @@ def _volume_air(system: System) -> list[Candidate]:
             for n in names:
                 s.replace(n, _air_volume(s[n]))
             return s
-        a0 = max(v.air_fraction for v in plain)
         out.append(Candidate(
             "entrained_air", ", ".join(names), "entrained air in the oil of every volume ("
             + ", ".join(names) + "), one fraction",
-            [FitParam(first, min(1e-5, a0 or 1e-5), 0.3, max(a0, 5e-3), limit=(0.0, 1.0))],
-            build_all, lambda v, k=first: {"air_fraction": v[k]}, (), ("Pa", "N", "m"),
+            [_air_param(first, max(v.air_fraction for v in plain), 5e-3)], build_all,
+            _air_translate(first), (), AIR_UNITS,
             tie={f"{n}.air_fraction": first for n in names[1:]}))
     return out
 
