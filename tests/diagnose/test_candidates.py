@@ -576,4 +576,8 @@ def test_a_directional_valve_gets_a_land_leakage_and_a_supply_sag():
     (r,) = cands["leakage:piston"].params
     assert r.initial == pytest.approx(100 * p_s / Q)
     sag = cands["supply_sag:supply.port--valve.port_P"]
-    sag.build(s).compile()
+    built = sag.build(s)
+    built.compile()
+    # the supply line's volume is twice the circuit's oil volume, here its two Volumes
+    V_oil = s["chamber_A"].params["V"].value + s["chamber_B"].params["V"].value
+    assert built["supply_line_valve_volume"].params["V"].value == pytest.approx(2 * V_oil)

@@ -1327,8 +1327,7 @@ def _piston_leakage(system: System, p_s: float, v_typ: float) -> list[Candidate]
         n = piston.name
         name = f"leak_{_slug(n)}"
         valve = _valve_of(system, (piston.port_A, piston.port_B))
-        area = piston.params["A"].value if "A" in piston.params else \
-            piston.bindings["A"].value
+        area = _value(piston, "A")
         C = (_rated_flow(valve, p_s) if valve else area * v_typ) / p_s
         what = f"cross-piston leakage at piston '{n}'"
         translate = (lambda v, k=f"{name}.R": {"coefficient": 1.0 / v[k]})
@@ -1390,11 +1389,10 @@ def supply_sag(system: System, ctx: Context) -> list[Candidate]:
     """The supply pressure sagging under flow, between a PressureSource and the valve it
     feeds directly (a servo or a directional 4-way valve): a LaminarResistance R [Pa s/m3] on
     the scale R0 = p_s / Q (the drop of the whole supply pressure at the valve's rated flow),
-    1e-4 R0 .. 10 R0 from 0.1 R0, and a volume of twice the cylinders' chamber volume (the
-    Volume default without cylinders)."""
+    1e-4 R0 .. 10 R0 from 0.1 R0, and a volume of twice the circuit's oil volume
+    (_oil_volume; the Volume default in a circuit without one)."""
     out = []
-    cyl_v = [c.params["V_0"].value for c in _of_type(system, hy.DoubleActingCylinder)]
-    V = 2 * sum(cyl_v) if cyl_v else hy.Volume.param_declarations()["V"].default
+    V = 2 * _oil_volume(system) or hy.Volume.param_declarations()["V"].default
     for v in _of_type(system, FOUR_WAY_VALVES):
         partners = system.connections_of(v.port_P)
         if len(partners) != 1 or not isinstance(partners[0].owner, hy.PressureSource):
@@ -1419,6 +1417,20 @@ def supply_sag(system: System, ctx: Context) -> list[Candidate]:
             lambda val, n=name: {"resistance": val[f"{n}.R"]}, ("pressure peak",), ("Pa",),
             adds=name))
     return out
+
+
+def _value(comp, key: str) -> float:
+    """Value of parameter ``key`` of ``comp``: its own, or that of the composite's parameter
+    it is bound to."""
+    return (comp.params.get(key) or comp.bindings[key]).value
+
+
+def _oil_volume(system: System) -> float:
+    """Oil volume [m3] of the circuit's chambers at the centre position: 2 V_0 of each
+    cylinder, V of each Volume, V_0 of each PistonChamber (bound values included)."""
+    return (sum(2 * _value(c, "V_0") for c in _of_type(system, hy.DoubleActingCylinder))
+            + sum(_value(c, "V") for c in _of_type(system, hy.Volume))
+            + sum(_value(c, "V_0") for c in _of_type(system, hy.PistonChamber)))
 
 
 def _free_name(system: System, base: str) -> tuple[str, int]:
