@@ -103,23 +103,28 @@ def make_recording(effect: str, path, *, kind="fatigue", T=8.0, fs=2000.0, seed=
     return record(truth_rig(effect, **rig), path, kind=kind, T=T, fs=fs, seed=seed)
 
 
-def record(truth, path, *, kind="fatigue", T=8.0, fs=2000.0, seed=0) -> Recording:
+def record(truth, path, *, kind="fatigue", T=8.0, fs=2000.0, seed=0, channels=None,
+           noise=None) -> Recording:
     """Simulate the System ``truth`` (a rig with the 'reference' input and the RIG_SPEC §5
     outputs) on excitation ``kind`` (T [s], fs [Hz], seed of the fatigue profile), add the
-    sensor noise NOISE, write ``path`` (CSV) and return the Recording."""
+    sensor noise NOISE, write ``path`` (CSV) and return the Recording.  Another machine
+    gives its own ``channels`` (the input 'reference' first, then its outputs) and ``noise``
+    (channel: standard deviation, SI)."""
+    channels = CHANNELS if channels is None else channels
+    noise = NOISE if noise is None else noise
     t, ref = excitation(kind, T, fs, seed)
     # the reference is a continuous signal that the acquisition samples: played back inside
     # the truth, exact between samples (an FMU input would be held over each step)
     pb = truth.add(sg.TablePlayback("reference_signal", t, ref))
     truth.drive_input("reference", pb.y)
     fmu = truth.export_fmu(os.path.splitext(os.fspath(path))[0] + "_truth.fmu", overwrite=True)
-    res = hydromech.simulate(fmu, stop_time=t[-1], output=list(CHANNELS[1:]),
+    res = hydromech.simulate(fmu, stop_time=t[-1], output=list(channels[1:]),
                              output_interval=1 / fs)
     n = min(t.size, res.size)
     rng = np.random.default_rng(seed + 1000)
     ch = {"reference": ref[:n]}
-    for c in CHANNELS[1:]:
-        ch[c] = res[c][:n] + rng.normal(0.0, NOISE[c], n)
+    for c in channels[1:]:
+        ch[c] = res[c][:n] + rng.normal(0.0, noise[c], n)
     rec = Recording(res["time"][:n], ch, os.fspath(path))
     rec.to_csv(path)
     return rec

@@ -22,6 +22,7 @@ GALLERY = {
     "demo_rig.py": ("run", "--params updated --interface rigid --out .", ""),
     "rig_numbers.py": ("run", "", ""),
     "parts_rig.py": ("run", "", ""),
+    "motor_rig.py": ("run", "", ""),
     "tune_controller.py": ("figure", "gallery/figures/tune_position_0.2s.png",
                            "thousands of loop evaluations and rig runs: 35 s with --quick, "
                            "which made the figure, minutes without"),

@@ -266,6 +266,33 @@ def test_backlash_gear_holds_a_static_load_at_its_closed_form_angles(export):
     assert res["phi_a"][-1] == pytest.approx(r * (r * T / c_s + b / 2 + r * T / c), rel=1e-6)
 
 
+def test_backlash_rebounds_elastically_off_a_fixed_flank_at_its_closed_form_times(export):
+    """An inertia J spinning at w0 from the centre of a Backlash b to a fixed flange, d = 0:
+    free flight to the flank at t_1 = b / (2 w0), a half period pi sqrt(J/c) of the contact
+    with the deepest penetration w0 sqrt(J/c), then back out at -w0 (energy conserved)."""
+    J, b, c, w0 = 0.01, 0.2, 100.0, 1.0
+    s = System("backlash_rebound")
+    ground = s.add(ro.Fixed("ground"))
+    gap = s.add(ro.Backlash("gap", b=b, c=c, d=0.0))
+    body = s.add(ro.Inertia("body", J=J, w0=w0))
+    s.connect(ground.flange, gap.flange_a)
+    s.connect(gap.flange_b, body.flange)
+    s.add_output("phi", body.phi, unit="rad")
+    s.add_output("w", body.w, unit="rad/s")
+    s.add_output("tau", gap.tau, unit="N m")
+    res = hydromech.simulate(export(s), stop_time=0.3, output=["phi", "w", "tau"],
+                             output_interval=1e-4, tolerance=1e-10)
+    t, phi, w = res["time"], res["phi"], res["w"]
+    t_1, t_c = b / (2 * w0), np.pi * np.sqrt(J / c)
+    free = t < t_1 * (1 - 1e-6)
+    assert np.all(res["tau"][free] == 0.0)
+    assert phi[free] == pytest.approx(w0 * t[free], rel=1e-9, abs=1e-12)
+    assert phi.max() == pytest.approx(b / 2 + w0 * np.sqrt(J / c), rel=1e-6)
+    out = t > (t_1 + t_c) * (1 + 1e-3)
+    assert w[out] == pytest.approx(np.full(out.sum(), -w0), rel=1e-6)
+    assert phi[out] == pytest.approx(b / 2 - w0 * (t[out] - t_1 - t_c), rel=1e-6, abs=1e-8)
+
+
 # ---- hydraulic motor and rotary actuator --------------------------------------------------
 def motor_rig(name, Q, p_T=30e5, J=1e-5, V=1e-5, **motor):
     """A flow source Q (an ideal pump) into a small volume on the motor's port A, port B to

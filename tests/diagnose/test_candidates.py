@@ -581,3 +581,63 @@ def test_a_directional_valve_gets_a_land_leakage_and_a_supply_sag():
     # the supply line's volume is twice the circuit's oil volume, here its two Volumes
     V_oil = s["chamber_A"].params["V"].value + s["chamber_B"].params["V"].value
     assert built["supply_line_valve_volume"].params["V"].value == pytest.approx(2 * V_oil)
+
+
+# ---- play in a rotational drive train -------------------------------------------------------
+def _motor_rig():
+    import os
+    import sys
+    sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "..", "examples"))
+    from motor_rig import motor_rig
+    return motor_rig()
+
+
+def test_a_gearbox_and_a_torque_cell_get_backlash_candidates():
+    """A rotary drive (examples/motor_rig.py: rotor, IdealGear, torque cell, shaft, load):
+    backlash in the gear's mesh (the gear becomes a GearWithBacklash of its ratio) and at
+    both sides of the torque cell (a ro.Backlash), the gap ranged on the recorded angle's
+    spread; each flank contact rings at the record's Nyquist frequency on the inertias the
+    gap separates (the load side's against the rotor's reflected through the gear)."""
+    import math
+    s = _motor_rig()
+    dt = 1e-3
+    ctx = ctx_for(s, {"phi_motor": 0.2, "phi_load": 0.02, "tau_shaft": 40.0}, dt=dt,
+                  inputs=["reference"])
+    cands = by_key(candidates_for(s, ctx))
+    gear = cands["play:gearbox"]
+    (b,) = gear.params
+    assert b.name == "gearbox.b"
+    assert (b.lower, b.upper, b.initial) == pytest.approx((1e-4 * 0.2, 0.5 * 0.2, 0.02 * 0.2))
+    assert gear.units == ("N m", "rad") and gear.complexity == 1
+    built = gear.build(s)
+    g = built["gearbox"]
+    assert isinstance(g, ro.GearWithBacklash) and g.params["ratio"].value == 10.0
+    # the output side (torque cell, massless shaft end) had no inertia: it gets
+    # PLAY_SIDE_MASS times the rotor's, reflected to the output by ratio^2
+    J_a = 10.0**2 * s["rotor"].params["J"].value
+    (added,) = [c for c in built.components.values()
+                if isinstance(c, ro.Inertia) and c.name not in s.components]
+    J_b = added.params["J"].value
+    assert J_b == pytest.approx(cd.PLAY_SIDE_MASS * J_a, rel=1e-12)
+    J = J_a * J_b / (J_a + J_b)
+    w_n = math.pi / dt                       # the Nyquist frequency of the record [rad/s]
+    assert g.params["c"].value == pytest.approx(J * w_n**2, rel=1e-12)
+    assert g.params["d"].value == pytest.approx(2 * cd.CONTACT_ZETA * J * w_n, rel=1e-12)
+    built.compile()
+    for side in ("flange_a", "flange_b"):
+        c = cands[f"play:torque_cell.{side}"]
+        assert c.params[0].name == f"play_torque_cell_{side}.b"
+        sb = c.build(s)
+        elem = sb[f"play_torque_cell_{side}"]
+        assert isinstance(elem, ro.Backlash)
+        sb.compile()
+
+
+def test_an_existing_gear_backlash_is_refitted():
+    s = _motor_rig()
+    s.replace("gearbox", ro.GearWithBacklash("gearbox", ratio=10.0, b=3e-3))
+    ctx = ctx_for(s, {"phi_motor": 0.2, "phi_load": 0.02, "tau_shaft": 40.0})
+    c = by_key(candidates_for(s, ctx))["play:gearbox"]
+    assert c.build is None and c.complexity == 0
+    (b,) = c.params
+    assert b.initial == 3e-3 and b.lower <= 1.5e-3 and b.upper >= 6e-3

@@ -112,6 +112,44 @@ class RotationalSpringDamper(TwoFlange):
                + self.d * self.der(self.phi_rel))]
 
 
+class Backlash(TwoFlange):
+    """Backlash (play) between two shafts with stiff, damped flank contact: the rotational
+    translational.Play [@MSL Modelica.Mechanics.Rotational.Components.ElastoBacklash].  Total
+    free travel b, a gap of b/2 on either side of the centred position phi_rel = 0:
+
+        tau = c (phi_rel - b/2) + d phi_rel'    for phi_rel >=  b/2
+        tau = c (phi_rel + b/2) + d phi_rel'    for phi_rel <= -b/2
+        tau = 0                                 otherwise
+
+    As in Play, ``damping_pulls=False`` keeps the contact torque from pulling while the
+    flanks separate, the choice of [@MSL Modelica.Mechanics.Rotational.Components.ElastoBacklash].
+
+    Parameters:
+        b [rad]          total backlash, free travel between the flanks (>= 0)
+        c [N m/rad]      flank contact stiffness (>= 0)
+        d [N m s/rad]    flank contact damping (>= 0)
+    Variables: phi_rel [rad], w_rel [rad/s], tau [N m] contact torque
+    Ports: flange_a, flange_b
+    """
+    b = Param(1e-3, "rad", "total backlash (free travel)", min=0.0)
+    c = Param(1e5, "N m/rad", "flank contact stiffness", min=0.0, fit=(0.1, 10.0))
+    d = Param(10.0, "N m s/rad", "flank contact damping", min=0.0, fit=(0.1, 10.0))
+    damping_pulls = Option(True, description="the contact damping may pull while the flanks "
+                           "separate (as translational.Play); False: a contact torque that "
+                           "never pulls (Modelica's ElastoBacklash)")
+    positional_args = ("damping_pulls",)
+
+    def setup(self):
+        super().setup()
+        self.w_rel = self.variable("w_rel", "rad/s", "relative angular velocity", nominal=1e-2)
+
+    def equations(self):
+        return super().equations() + [
+            Eq(self.w_rel, self.der(self.phi_rel)),
+            Eq(self.tau, gap_force(self.phi_rel, self.w_rel, self.b / 2, self.c, self.d,
+                                   self.damping_pulls))]
+
+
 class Fixed(Component):
     """Flange fixed in the housing at the angle phi0 [rad].  Ports: flange"""
     phi0 = Param(0.0, "rad", "fixed angle")

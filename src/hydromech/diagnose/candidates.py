@@ -22,9 +22,10 @@ The library is a registry: a maker ``maker(system, ctx) -> list[Candidate]`` dec
 Effects and where they are placed (see each maker's docstring):
 
 =====================  ========================================================================
-play                   a tr.Play between each ForceSensor flange and the rest of its
-                       connection set (either side; a Mass is given to a side left without
-                       inertia, see PLAY_SIDE_MASS); an existing Play: its gap refitted
+play                   a tr.Play (ro.Backlash) between each force (torque) sensor flange
+                       and the rest of its connection set (either side; a body is given to
+                       a side left without inertia, see PLAY_SIDE_MASS); every IdealGear
+                       made a GearWithBacklash; an existing gap: refitted
 friction               Coulomb + viscous friction to ground at every mechanical place (a
                        translational or rotational connection set with a body, a drive, or
                        a force / torque sensor flange, not rigidly fixed); an existing
@@ -540,6 +541,11 @@ class Domain:
     units: tuple
     inertia_param: str
     inertia_unit: str
+    body: type                  # what _give_inertia adds (a Mass, an Inertia)
+    play: type                  # the gap element a play candidate inserts
+    gap: str                    # its gap parameter
+    motion: str                 # the unit of its motion (the gap's)
+    sensor_word: str            # how a report names its force sensors
 
 
 #: the mechanical domains by connector domain name
@@ -549,11 +555,13 @@ DOMAINS = {
                             (tr.PositionSensor, tr.VelocitySensor, tr.RelativePositionSensor),
                             (tr.ForceSensor, tr.Lever),
                             (tr.StribeckFriction, tr.AsymmetricStribeckFriction,
-                             tr.CoulombFriction), ("m", "N", "Pa"), "m", "kg"),
+                             tr.CoulombFriction), ("m", "N", "Pa"), "m", "kg",
+                            tr.Mass, tr.Play, "g", "m", "force sensor"),
     "rotational": Domain(ro.Fixed, ro.CoulombFriction, ro.Resonator, (ro.Torque,),
                          (ro.TorqueSensor,), (ro.AngleSensor, ro.SpeedSensor),
                          (ro.TorqueSensor,), (ro.CoulombFriction,),
-                         ("rad", "rad/s", "rad/s2", "N m"), "J", "kg m2"),
+                         ("rad", "rad/s", "rad/s2", "N m"), "J", "kg m2",
+                         ro.Inertia, ro.Backlash, "b", "rad", "torque sensor"),
 }
 
 
@@ -829,62 +837,154 @@ def _ref(connector) -> str:
 PLAY_SIDE_MASS = 0.05
 
 
+#: damping ratio of the flank contact of an inserted rotational backlash (see _contact)
+CONTACT_ZETA = 0.7
+
+
 @effect("play")
 def play(system: System, ctx: Context) -> list[Candidate]:
-    """Play (backlash) between each ForceSensor flange and the rest of its connection set
-    (what the sensor pushes, on either side): the flange is cut from the set and a tr.Play
-    joins it back; the gap g [m] from 1e-4 to 0.5 times the displacement scale (from 2 %).
-    An existing Play in such a set is refitted instead (complexity 0)."""
-    x = displacement_scale(system, ctx)
-    lo, hi, x0 = 1e-4 * x, 0.5 * x, 0.02 * x
+    """Play (backlash) at the joints of a drive train where one part pushes another:
+
+    * between each force or torque sensor flange and the rest of its connection set (what
+      the sensor pushes, on either side): the flange is cut from the set and the domain's
+      gap element joins it back (a tr.Play with its default contact, or a ro.Backlash with
+      the contact of _contact);
+    * in the mesh of every IdealGear: replaced by a GearWithBacklash of the same ratio (the
+      backlash at its output flange, the contact of _contact);
+
+    the gap from 1e-4 to 0.5 times the scale of motion (displacement_scale, angle_scale; from
+    2 %).  An existing Play or Backlash at a sensor flange and every existing
+    GearWithBacklash is refitted instead (complexity 0)."""
     g = _graph(system)
     out, refitted = [], set()
-    for lc in _of_type(system, tr.ForceSensor):
-        for side in ("flange_a", "flange_b"):
-            own = lc.ports[side]
-            rest = _connection_set(system, own, g) - {own}
-            plays = sorted({c.owner for c in rest if isinstance(c.owner, tr.Play)},
-                           key=lambda o: o.name)
-            for body in plays:
-                if body.name in refitted:
-                    continue
-                refitted.add(body.name)
-                g0 = body.params["g"].value
-                out.append(Candidate(
-                    "play", body.name, f"play (backlash) in '{body.name}': the gap "
-                    f"differs from {g0:g} m",
-                    [FitParam(f"{body.name}.g", min(lo, 0.5 * g0), max(hi, 2 * g0),
-                              max(g0, lo), limit=(0.0, INF))], None,
-                    lambda v, n=body.name: {"gap": v[f"{n}.g"]},
-                    ("force zero crossing", "velocity reversal"), ("N", "m"),
-                    complexity=0, rough=True))
-            pushed = sorted({c.owner.name for c in rest if not isinstance(
-                c.owner, (tr.PositionSensor, tr.VelocitySensor, tr.RelativePositionSensor))})
-            if plays or not pushed:
-                continue          # a sensor flange touching only other sensors pushes nothing
-            name = f"play_{_slug(own.full_name)}"
+    for dom in (DOMAINS["translational"], DOMAINS["rotational"]):
+        x = (displacement_scale if dom.motion == "m" else angle_scale)(system, ctx)
+        lo, hi, x0 = 1e-4 * x, 0.5 * x, 0.02 * x
+        units = (dom.units[-1] if dom.motion == "rad" else "N", dom.motion)
+        for lc in _of_type(system, dom.force_sensors):
+            for side in ("flange_a", "flange_b"):
+                own = lc.ports[side]
+                rest = _connection_set(system, own, g) - {own}
+                plays = sorted({c.owner for c in rest if isinstance(c.owner, dom.play)},
+                               key=lambda o: o.name)
+                for body in plays:
+                    if body.name in refitted:
+                        continue
+                    refitted.add(body.name)
+                    out.append(_play_refit(body, dom.gap, lo, hi, units))
+                pushed = sorted({c.owner.name for c in rest
+                                 if not isinstance(c.owner, dom.motion_sensors)})
+                if plays or not pushed:
+                    continue      # a sensor flange touching only other sensors pushes nothing
+                name = f"play_{_slug(own.full_name)}"
 
-            def build(s, own=own.full_name, name=name, x0=x0):
-                s = s.copy()
-                c = s._resolve(own)
-                partners = s.connections_of(c)
-                for other in partners:
-                    s.disconnect(c, other)
-                p = s.add(tr.Play(name, g=x0))
-                s.connect(c, p.flange_a)
-                for other in partners:
-                    s.connect(p.flange_b, other)
-                _give_inertia(s, p)
-                _detach_bases(s)
-                return s
-            out.append(Candidate(
-                "play", own.full_name, f"play (backlash) between force sensor '{lc.name}' "
-                f"and {', '.join(repr(n) for n in pushed)}",
-                [FitParam(f"{name}.g", lo, hi, x0, limit=(0.0, INF))],
-                build, lambda v, n=name: {"gap": v[f"{n}.g"]},
-                ("force zero crossing", "velocity reversal"), ("N", "m"), adds=name,
-                rough=True))
+                def build(s, own=own.full_name, name=name, x0=x0, dom=dom):
+                    s = s.copy()
+                    c = s._resolve(own)
+                    partners = s.connections_of(c)
+                    for other in partners:
+                        s.disconnect(c, other)
+                    p = s.add(dom.play(name, **{dom.gap: x0}))
+                    s.connect(c, p.flange_a)
+                    for other in partners:
+                        s.connect(p.flange_b, other)
+                    _give_inertia(s, p, dom)
+                    if dom.play is not tr.Play:     # Play keeps its own (the thesis') contact
+                        _set_contact(s, p, _reduced_inertia(s, p.flange_a, p.flange_b), ctx)
+                    _detach_bases(s)
+                    return s
+                out.append(Candidate(
+                    "play", own.full_name, f"play (backlash) between {dom.sensor_word} "
+                    f"'{lc.name}' and {', '.join(repr(n) for n in pushed)}",
+                    [FitParam(f"{name}.{dom.gap}", lo, hi, x0, limit=(0.0, INF))],
+                    build, _gap_translate(f"{name}.{dom.gap}"),
+                    ("force zero crossing", "velocity reversal"), units, adds=name,
+                    rough=True))
+    return out + _gear_backlash(system, ctx)
+
+
+def _gap_translate(key: str):
+    """The report's translation of a fitted gap: {"gap": value}."""
+    return lambda v, key=key: {"gap": v[key]}
+
+
+def _play_refit(body, gap: str, lo: float, hi: float, units) -> Candidate:
+    """The refit of the gap ``gap`` of a play element (Play, Backlash, GearWithBacklash) the
+    model has, over lo .. hi widened to hold half and twice its value."""
+    g0 = body.params[gap].value
+    key = f"{body.name}.{gap}"
+    return Candidate(
+        "play", body.name, f"play (backlash) in '{body.name}': the gap differs from {g0:g} "
+        f"{units[1]}",
+        [FitParam(key, min(lo, 0.5 * g0), max(hi, 2 * g0), max(g0, lo), limit=(0.0, INF))],
+        None, _gap_translate(key), ("force zero crossing", "velocity reversal"), units,
+        complexity=0, rough=True)
+
+
+def _gear_backlash(system: System, ctx: Context) -> list[Candidate]:
+    """The play candidates of the gears (see play): a GearWithBacklash's backlash b [rad]
+    refitted; an IdealGear replaced by a GearWithBacklash of its ratio, b from 1e-4 to 0.5
+    times angle_scale (from 2 %).  A gear whose ratio is bound to a composite's parameter
+    is left out (its replacement could not keep the binding)."""
+    x = angle_scale(system, ctx)
+    lo, hi, x0 = 1e-4 * x, 0.5 * x, 0.02 * x
+    units = ("N m", "rad")
+    out = [_play_refit(gear, "b", lo, hi, units)
+           for gear in _of_type(system, ro.GearWithBacklash)]
+    for gear in _of_type(system, ro.IdealGear):
+        if gear.bindings:
+            continue
+        n = gear.name
+
+        def build(s, n=n):
+            s = s.copy()
+            old = s[n]
+            ratio = old.params["ratio"].value
+            s.replace(n, ro.GearWithBacklash(n, ratio=ratio, b=x0))
+            new = s[n]
+            _give_inertia(s, new, DOMAINS["rotational"], ratio)
+            _set_contact(s, new, _reduced_inertia(s, new.flange_a, new.flange_b, ratio), ctx)
+            return s
+        out.append(Candidate(
+            "play", n, f"backlash in the mesh of gear '{n}'",
+            [FitParam(f"{n}.b", lo, hi, x0, limit=(0.0, INF))], build,
+            _gap_translate(f"{n}.b"), ("force zero crossing", "velocity reversal"), units))
     return out
+
+
+def _reduced_inertia(s: System, flange_a, flange_b, ratio: float = 1.0) -> float:
+    """Inertia [kg m2 or kg] of the two rigid groups at ``flange_a`` and ``flange_b`` against
+    each other, seen at flange_b (flange_a's reflected by ratio^2): J_a J_b / (J_a + J_b); a
+    side whose motion is prescribed (fixed, a position source) or that has no inertia
+    leaves the other side's alone; 1 when neither side has any."""
+    g = _graph(s)
+    sides = []
+    for port, r2 in ((flange_a, ratio**2), (flange_b, 1.0)):
+        group = _rigid_group(s, port, g) - {port}
+        prescribed = any(isinstance(c.owner, (tr.Fixed, ro.Fixed, tr.PositionSource))
+                         for c in group)
+        sides.append(INF if prescribed else r2 * sum(_inertia(c) for c in group))
+    J_a, J_b = sides
+    if not (np.isfinite(J_a) and np.isfinite(J_b) and J_a > 0 and J_b > 0):
+        # one side prescribed or without inertia: the contact rings on the other side's
+        finite = [J for J in sides if np.isfinite(J) and J > 0]
+        return finite[0] if finite else 1.0
+    return J_a * J_b / (J_a + J_b)
+
+
+def _contact(J: float, ctx: Context) -> tuple[float, float]:
+    """(c, d) of an inserted flank contact for the reduced inertia J: its natural frequency
+    at the Nyquist frequency of the record, 1 / (2 dt) (as stiff as the record can tell from
+    rigid, and no stiffer: a stiffer contact only costs solver steps), damped at
+    CONTACT_ZETA."""
+    w = 2 * math.pi / (2 * max(ctx.dt, 1e-300))
+    return J * w**2, 2 * CONTACT_ZETA * J * w
+
+
+def _set_contact(s: System, elem, J: float, ctx: Context) -> None:
+    """Give the inserted gap element ``elem`` the contact of _contact for inertia J."""
+    c, d = _contact(J, ctx)
+    elem.params["c"].value, elem.params["d"].value = c, d
 
 
 def _detach_bases(s: System) -> None:
@@ -903,17 +1003,61 @@ def _detach_bases(s: System) -> None:
                 s.replace(comp.name, s[comp.name].detached(port))
 
 
-def _give_inertia(s: System, play_elem) -> None:
-    """After inserting ``play_elem``: a side whose rigid group has no inertia gets a Mass of
-    PLAY_SIDE_MASS times the inertia across the play (1 kg when that is unknown too)."""
+def _give_inertia(s: System, play_elem, dom: Domain, ratio: float = 1.0) -> None:
+    """After inserting ``play_elem`` (a gear of ``ratio`` = phi_a / phi_b): a side whose
+    rigid group has no inertia gets a body of the domain (a Mass, an Inertia) of
+    PLAY_SIDE_MASS times the inertia nearest to it, seen from that side: the smaller of the
+    inertia across the play and the one beyond its own side's compliant elements and gears
+    (_inertia_beyond; a massless chain, a cell between a gear and a shaft, has none on
+    either side of the play itself), 1 kg or 1 kg m2 when neither is known."""
     g = _graph(s)
     sides = [_rigid_group(s, play_elem.flange_a, g) - {play_elem.flange_a},
              _rigid_group(s, play_elem.flange_b, g) - {play_elem.flange_b}]
+    seen_from = (1.0 / ratio**2, ratio**2)       # the other side's inertia reflected
     for k, port in enumerate((play_elem.flange_a, play_elem.flange_b)):
-        if not any(_has_inertia(c) for c in sides[k]):
-            across = sum(_inertia(c) for c in sides[1 - k]) or 1.0 / PLAY_SIDE_MASS
-            m = s.add(tr.Mass(f"{play_elem.name}_{'ab'[k]}_mass", m=PLAY_SIDE_MASS * across))
-            s.connect(port, m.flange)
+        if any(_has_inertia(c) for c in sides[k]):
+            continue
+        other = sides[1 - k]
+        across = sum(_inertia(c) for c in other) or _inertia_beyond(s, other, g, play_elem)
+        near = [J for J in (seen_from[k] * across, _inertia_beyond(s, sides[k], g, play_elem))
+                if J > 0]
+        m = s.add(dom.body(f"{play_elem.name}_{'ab'[k]}_mass", **{
+            dom.inertia_param: PLAY_SIDE_MASS * (min(near) if near else 1.0 / PLAY_SIDE_MASS)}))
+        s.connect(port, m.flange)
+
+
+def _inertia_beyond(s: System, group: set, g, exclude) -> float:
+    """Inertia [kg or kg m2] of the nearest rigid groups that hold some, reached from the
+    rigid ``group`` through two-flange elements (springs, dampers, gaps, gears; not
+    ``exclude``), reflected into the group's frame through the gears' ratios; groups whose
+    motion is prescribed are not entered; 0 when none is reached."""
+    seen, frontier = {exclude}, [(group, 1.0)]
+    while frontier:
+        found, nxt = 0.0, []
+        for grp, scale in frontier:
+            for c in grp:
+                o = c.owner
+                if o in seen or not {"flange_a", "flange_b"} <= set(o.ports):
+                    continue
+                seen.add(o)
+                far = o.ports["flange_b" if c is o.ports["flange_a"] else "flange_a"]
+                r = (_value(o, "ratio") if isinstance(o, (ro.IdealGear, ro.GearWithBacklash))
+                     else 1.0)
+                # an inertia at flange_b seen at flange_a is J / r^2, the other way J r^2
+                refl = scale / r**2 if far is o.ports["flange_b"] else scale * r**2
+                beyond = _rigid_group(s, far, g) - {far}
+                if any(isinstance(m.owner, (tr.Fixed, ro.Fixed, tr.PositionSource))
+                       for m in beyond):
+                    continue
+                J = sum(_inertia(m) for m in beyond)
+                if J > 0:
+                    found += refl * J
+                else:
+                    nxt.append((beyond, refl))
+        if found > 0:
+            return found
+        frontier = nxt
+    return 0.0
 
 
 @effect("friction", "friction_asymmetric")
