@@ -7,7 +7,7 @@ These cases were written down in session 9, after the engine's rules of that ses
 fixed, and were run once: their results are reported as they came out, not used to change a
 rule.  Each differs from its proof case in at least two of: the machine (the rig fed by a
 power unit through hoses, examples/hpu_rig.py; in session 14 a circuit built from parts,
-examples/parts_rig.py), the place of the effect, its size, the excitation and the
+examples/parts_rig.py; in session 15 a rotary torsion rig, examples/motor_rig.py), the place of the effect, its size, the excitation and the
 profile's seed.  Friction is off in truth and model (the friction-on
 cases are the proof table's).
 
@@ -28,11 +28,15 @@ import time
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "examples"))
 from demo_rig import build_rig  # noqa: E402
 from hpu_rig import build_hpu_rig  # noqa: E402
+from motor_rig import CHANNELS as MOTOR_CHANNELS  # noqa: E402
+from motor_rig import NOISE as MOTOR_NOISE  # noqa: E402
+from motor_rig import motor_rig  # noqa: E402
 from parts_rig import parts_rig  # noqa: E402
 from rig_recordings import (answer_verdict, fit_cell, improvement, record,  # noqa: E402
                             top_answer)
 
 import hydromech  # noqa: E402
+from hydromech.components import rotational as ro  # noqa: E402
 from hydromech.components import signal as sg  # noqa: E402
 from hydromech.components import translational as tr  # noqa: E402
 
@@ -86,8 +90,32 @@ def _parts_play(s, gap):
     return s
 
 
+def _gear_backlash(s, b):
+    r = s["gearbox"].params["ratio"].value
+    s.replace("gearbox", ro.GearWithBacklash("gearbox", ratio=r, b=b, c=2e5, d=20.0))
+    return s
+
+
+def _coupling_play(s, b):
+    s.insert(ro.Backlash("true_coupling", b=b, c=5e5, d=20.0), "torque_cell.flange_b",
+             "shaft.flange_a")
+    return s
+
+
+def _load_friction(s, tau_c, d_v):
+    g = s.add(ro.Fixed("true_bearing_housing"))
+    f = s.add(ro.CoulombFriction("true_bearing", tau_c_pos=tau_c, tau_c_neg=tau_c, d_v=d_v))
+    s.connect(g.flange, f.flange_a)
+    s.connect(f.flange_b, s["load"].flange)
+    return s
+
+
+#: the recorded channels (the input first) and sensor noise of the rotary rig's cases
+MOTOR = (MOTOR_CHANNELS, MOTOR_NOISE)
+
 #: name: (truth builder, model builder, excitation, seed, effect, parameter, truth, model
-#: value or None (then the truth is compared with the fitted value itself))
+#: value or None (then the truth is compared with the fitted value itself)[, (channels,
+#: noise) of another machine than the demonstration rig])
 CASES = {
     "hpu_none": (lambda: _hpu("truth"), lambda: _hpu("model"), "fatigue", 11,
                  "none", None, None, None),
@@ -127,14 +155,33 @@ CASES = {
                       "coefficient", 3e-12, None),
     "parts_air": (lambda: parts_rig(air=0.02, P_s=5e6), lambda: parts_rig(P_s=5e6),
                   "wide_sweep", 0, "entrained_air", "air_fraction", 0.02, None),
+    # session 15: a rotary torsion test rig (examples/motor_rig.py: electric drive, gearbox,
+    # torque cell, shaft, clamped specimen; another domain, another controller), written down
+    # before the first run and run once at 4 s, 1 kHz
+    "motor_none": (lambda: motor_rig("truth"), motor_rig, "fatigue", 21, "none", None, None,
+                   None, MOTOR),
+    "motor_gear_backlash": (lambda: _gear_backlash(motor_rig("truth"), 3e-3), motor_rig,
+                            "sine", 0, "play", "gap", 3e-3, None, MOTOR),
+    "motor_coupling_play": (lambda: _coupling_play(motor_rig("truth"), 2e-3), motor_rig,
+                            "fatigue", 22, "play", "gap", 2e-3, None, MOTOR),
+    "motor_load_friction": (lambda: _load_friction(motor_rig("truth"), 4.0, 1.0), motor_rig,
+                            "sine", 0, "friction", "coulomb", 4.0, None, MOTOR),
+    "motor_dead_time": (lambda: _delay(motor_rig("truth"), 4e-3, lambda s: s["ctrl"].y,
+                                       lambda s: s["K_t"].u),
+                        motor_rig, "sweep", 0, "dead_time", "delay", 4e-3, None, MOTOR),
+    "motor_specimen_stiffness": (lambda: motor_rig("truth", c_spec=1400.0), motor_rig,
+                                 "fatigue", 23, "parameter", "value", 1400.0, 2000.0, MOTOR),
 }
 
 
-def run_case(name, work, T=8.0):
-    """Record the truth of case ``name``, diagnose it with the model and the full library."""
-    truth_of, model_of, kind, seed, effect, key, truth, ref = CASES[name]
+def run_case(name, work, T=8.0, fs=2000.0):
+    """Record the truth of case ``name`` (at fs [Hz]), diagnose it with the model and the
+    full library."""
+    truth_of, model_of, kind, seed, effect, key, truth, ref, *machine = CASES[name]
+    channels, noise = machine[0] if machine else (None, None)
     try:
-        rec = record(truth_of(), os.path.join(work, f"{name}.csv"), kind=kind, T=T, seed=seed)
+        rec = record(truth_of(), os.path.join(work, f"{name}.csv"), kind=kind, T=T, seed=seed,
+                     fs=fs, channels=channels, noise=noise)
     except hydromech.SimulationError as e:
         # the truth itself cannot be run as declared (e.g. a hose pressure below vacuum,
         # which the line model refuses): a row that says so, not a diagnosis
@@ -143,7 +190,8 @@ def run_case(name, work, T=8.0):
                     got=None, truth=truth, drop=float("nan"), verdict="-", time=0.0,
                     ok=False, summary="")
     t0 = time.perf_counter()
-    d = hydromech.diagnose(model_of(), rec, inputs=["reference"], outputs=CHANNELS,
+    outputs = channels[1:] if channels else CHANNELS
+    d = hydromech.diagnose(model_of(), rec, inputs=["reference"], outputs=outputs,
                            workdir=os.path.join(work, name), progress=False)
     dt = time.perf_counter() - t0
     ok, _, got = answer_verdict(d, effect, key, truth, ref)
@@ -157,6 +205,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cases", default=",".join(CASES))
     ap.add_argument("--T", type=float, default=8.0, help="recording length [s]")
+    ap.add_argument("--fs", type=float, default=2000.0, help="sampling rate [Hz]")
     ap.add_argument("--verbose", action="store_true", help="print each diagnosis' summary")
     args = ap.parse_args(argv)
     work = tempfile.mkdtemp(prefix="diagnose_holdout_")
@@ -164,7 +213,7 @@ def main(argv=None):
           "| time [s] | pass |")
     print("|---|---|---|---|---|---|---|---|---|")
     for name in args.cases.split(","):
-        r = run_case(name, work, args.T)
+        r = run_case(name, work, args.T, args.fs)
         par = fit_cell(r["got"], r["truth"])
         print(f"| {name} | {r['kind']} | {r['effect']} | {r['found']} | {par} | "
               f"{r['drop']:.1f}x | {r['verdict']} | {r['time']:.0f} | "
