@@ -39,6 +39,7 @@ import hydromech  # noqa: E402
 from hydromech.components import rotational as ro  # noqa: E402
 from hydromech.components import signal as sg  # noqa: E402
 from hydromech.components import translational as tr  # noqa: E402
+from hydromech.diagnose import RecordingError  # noqa: E402
 
 CHANNELS = ["x_piston", "F_loadcell", "p_A", "p_B"]
 
@@ -169,6 +170,12 @@ CASES = {
     "motor_dead_time": (lambda: _delay(motor_rig("truth"), 4e-3, lambda s: s["ctrl"].y,
                                        lambda s: s["K_t"].u),
                         motor_rig, "sweep", 0, "dead_time", "delay", 4e-3, None, MOTOR),
+    # session 15: the 4 ms delay makes the loop unstable (its derivative gain crosses over
+    # high: a 2 ms delay diverges too, 1 ms does not); the same place with 1 ms, declared
+    # after the 4 ms truth diverged and before it was diagnosed
+    "motor_dead_time_1ms": (lambda: _delay(motor_rig("truth"), 1e-3, lambda s: s["ctrl"].y,
+                                           lambda s: s["K_t"].u),
+                            motor_rig, "sweep", 0, "dead_time", "delay", 1e-3, None, MOTOR),
     "motor_specimen_stiffness": (lambda: motor_rig("truth", c_spec=1400.0), motor_rig,
                                  "fatigue", 23, "parameter", "value", 1400.0, 2000.0, MOTOR),
 }
@@ -182,9 +189,10 @@ def run_case(name, work, T=8.0, fs=2000.0):
     try:
         rec = record(truth_of(), os.path.join(work, f"{name}.csv"), kind=kind, T=T, seed=seed,
                      fs=fs, channels=channels, noise=noise)
-    except hydromech.SimulationError as e:
+    except (hydromech.SimulationError, RecordingError) as e:
         # the truth itself cannot be run as declared (e.g. a hose pressure below vacuum,
-        # which the line model refuses): a row that says so, not a diagnosis
+        # which the line model refuses, or a loop the concealed effect makes unstable, whose
+        # recording diverges): a row that says so, not a diagnosis
         why = str(e).split(": ", 1)[-1].split(" (then:")[0]
         return dict(name=name, kind=kind, effect=effect, found=f"truth not recordable: {why}",
                     got=None, truth=truth, drop=float("nan"), verdict="-", time=0.0,

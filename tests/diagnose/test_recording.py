@@ -51,6 +51,19 @@ def test_nan_sample_names_channel_and_time(tmp_path):
         load_recording(p)
 
 
+def test_a_diverged_channel_whose_squares_overflow_is_refused(tmp_path):
+    """A recording of a machine that went unstable: finite values, but 1e170 squared is
+    past double precision (1.8e308), so every residual sum would be inf or NaN."""
+    rows = good_rows()
+    rows[40] = (rows[40][0], rows[40][1], "3.5e170")
+    p = write_csv(tmp_path / "r.csv", ["time", "x_piston", "p_A"], rows)
+    with pytest.raises(RecordingError, match=r"channel 'p_A' reaches 3.5e\+170 at t = 0.04 s "
+                                             r"\(row 40\).*overflows"):
+        load_recording(p)
+    rows[40] = (rows[40][0], rows[40][1], "3.5e150")     # large, but its squares still sum
+    load_recording(write_csv(tmp_path / "ok.csv", ["time", "x_piston", "p_A"], rows))
+
+
 def test_truncated_file_is_refused(tmp_path):
     p = tmp_path / "r.csv"
     write_csv(p, ["time", "x_piston", "p_A"], good_rows())

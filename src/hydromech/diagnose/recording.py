@@ -138,6 +138,15 @@ def validate(rec: Recording) -> None:
             i = int(np.argmax(bad))
             raise RecordingError(f"{src}: channel '{name}' has {int(bad.sum())} NaN/inf "
                                  f"sample(s), the first at t = {t[i]:g} s (row {i})")
+        with np.errstate(over="ignore"):
+            power = np.sum(np.square(v))
+        if not np.isfinite(power):
+            # every comparison sums squares: past this the arithmetic itself gives inf/NaN
+            i = int(np.argmax(np.abs(v)))
+            raise RecordingError(
+                f"{src}: channel '{name}' reaches {v[i]:.3g} at t = {t[i]:g} s (row {i}): "
+                "its sum of squares overflows double precision (a diverging machine or a "
+                "unit error?)")
 
 
 def resample_uniform(rec: Recording, dt: float | None = None) -> Recording:
