@@ -189,6 +189,39 @@ def test_the_whole_record_gate_leaves_a_round_to_the_runners_up_in_criterion_ord
     new, effect, lost = engine._first_passing(
         choice.queue, gate({"a": "gain", "b": "", "d": ""}))
     assert (new, effect, lost, asked) == (None, None, ["effect a"], ["a"])
+    # a fit the chaos cannot tell from no change leaves the round to the runners-up too
+    asked.clear()
+    new, effect, lost = engine._first_passing(
+        choice.queue, gate({"a": "no change", "b": "", "d": ""}))
+    assert (new, effect, lost, asked) == ("model+b", "effect b", ["effect a"], ["a", "b"])
+
+
+def test_the_value_at_which_a_candidate_changes_nothing():
+    """A refit changes nothing at the model's own value, an inserted gain at 1; an added
+    component (a friction, a delay) is not there at any value of its range."""
+    from hydromech.diagnose import engine
+    from hydromech.diagnose.candidates import Context, candidates_for
+    s = System("loop")
+    u = s.add_input("u", unit="")
+    k = s.add(sg.Gain("k", k=2.5))
+    pt = s.add(sg.SecondOrder("pt", f=3.0, zeta=0.7))
+    s.connect(u, k.u)
+    s.connect(k.y, pt.u)
+    s.add_output("y", pt.y.v, unit="")
+    ctx = Context(["y"], ["u"], {"y": 1.0}, {"y": ""}, 5.0, 1e-3)
+    cands = {c.key: c for c in candidates_for(s, ctx)}
+    assert engine._neutral(cands["parameter:k.k"], s) == 2.5
+    assert engine._neutral(cands["parameter:pt.zeta"], s) == pytest.approx(0.7)
+    s = System("filter")                 # no gain block on the path: a gain is inserted
+    u = s.add_input("u", unit="")
+    pt = s.add(sg.SecondOrder("pt", f=3.0, zeta=0.7))
+    s.connect(u, pt.u)
+    s.add_output("y", pt.y.v, unit="")
+    cands = {c.key: c for c in candidates_for(s, ctx)}
+    gains = [c for c in cands.values() if c.effect in ("gain", "sensor_gain")]
+    assert len(gains) == 2 and all(engine._neutral(c, s) == 1.0 for c in gains)
+    delays = [c for c in cands.values() if c.effect == "dead_time"]
+    assert delays and all(engine._neutral(c, s) is None for c in delays)
 
 
 def test_fits_within_the_chaos_bar_are_reported_as_alternatives():
@@ -301,7 +334,7 @@ def test_the_chaos_range_is_where_the_judged_error_stays_within_the_chaos_bar(mo
     r = FitResult(c.key, {"p.a": 2.2}, S0, S0, {}, {"p.a": 1e-4})
     setup = SimpleNamespace(valid=None)
     chaotic = SimpleNamespace(comp=SimpleNamespace(sse_jitter=jitter), problem=None)
-    out = engine._chaos_range(setup, chaotic, c, r, [])
+    out, principal = engine._chaos_range(setup, chaotic, c, r, [])
     grid = sorted([2.2] + [2.2 * f for f in engine.RANGE_FACTORS])
     x_s = min(grid, key=lambda x: abs(np.log(x / x_best)))
     half = np.sqrt(np.log(x_s / x_best) ** 2 + engine.CHAOS_Z * np.sqrt(2.0) * jitter / A)
@@ -310,6 +343,7 @@ def test_the_chaos_range_is_where_the_judged_error_stays_within_the_chaos_bar(mo
     edges = x_best * np.exp(-half), x_best * np.exp(half)
     low, high = out["a"]["low"], out["a"]["high"]
     assert (low, high) == pytest.approx(edges, rel=1e-9)
+    assert principal == pytest.approx(edges, rel=1e-9)     # p.a itself, untranslated
     assert low < min(inside) and max(inside) < high
     assert out["a"]["best_scanned"] == pytest.approx(x_s)
     assert not out["a"]["low_open"] and not out["a"]["high_open"]
@@ -318,7 +352,7 @@ def test_the_chaos_range_is_where_the_judged_error_stays_within_the_chaos_bar(mo
     assert "fixed" not in out                  # not moved by the principal parameter
     # a flat judged error: every scanned value fits, both sides stay open
     monkeypatch.setattr(fitting, "sse", lambda p, x, mask: S0)
-    flat = engine._chaos_range(setup, chaotic, c, r, [])["a"]
+    flat = engine._chaos_range(setup, chaotic, c, r, [])[0]["a"]
     assert flat["low_open"] and flat["high_open"]
     assert (flat["low"], flat["high"]) == pytest.approx((2.2 / 4, 2.2 * 4))
     # a run that fails just beyond the range (an infinite judged error; measured on the real
@@ -327,7 +361,7 @@ def test_the_chaos_range_is_where_the_judged_error_stays_within_the_chaos_bar(mo
     beyond = min(x for x in grid if x > max(inside))
     monkeypatch.setattr(fitting, "sse", lambda p, x, mask: np.inf if x == beyond
                         else S0 + A * np.log(x / x_best) ** 2)
-    failed = engine._chaos_range(setup, chaotic, c, r, [])["a"]
+    failed = engine._chaos_range(setup, chaotic, c, r, [])[0]["a"]
     assert failed["high"] == pytest.approx(max(inside))
     assert failed["low"] == pytest.approx(edges[0], rel=1e-9)
     # a negative parameter (a level fitted below zero; the real EMPS recording): the same
@@ -337,11 +371,11 @@ def test_the_chaos_range_is_where_the_judged_error_stays_within_the_chaos_bar(mo
                       [FitParam("p.a", -100.0, -0.01, -1.0, log=False, limit=(-1e3, 0.0))],
                       None, c.translate)
     neg = engine._chaos_range(setup, chaotic, c_neg,
-                              FitResult(c.key, {"p.a": -2.2}, S0, S0, {}, {"p.a": 1e-4}), [])
+                              FitResult(c.key, {"p.a": -2.2}, S0, S0, {}, {"p.a": 1e-4}), [])[0]
     assert (neg["a"]["low"], neg["a"]["high"]) == pytest.approx((-high, -low), rel=1e-9)
     # without chaos the Gauss-Newton uncertainty is the answer
     calm = SimpleNamespace(comp=SimpleNamespace(sse_jitter=0.0), problem=None)
-    assert engine._chaos_range(setup, calm, c, r, []) == {}
+    assert engine._chaos_range(setup, calm, c, r, [])[0] == {}
 
 
 def test_a_fitted_value_of_a_sub_components_parameter_is_baked_into_that_parameter():

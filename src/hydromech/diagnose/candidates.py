@@ -139,6 +139,9 @@ class Candidate:
     #: two fitted parameters whose agreement within their uncertainty makes this candidate
     #: the simpler effect in disguise (e.g. the friction levels of the two directions)
     equal_when_simpler: tuple = ()
+    #: the principal parameter's value at which a built candidate changes nothing (an
+    #: inserted gain's 1); None: none in its range, or a refit (its model's own value)
+    neutral: float | None = None
 
     @property
     def key(self) -> str:
@@ -1247,7 +1250,7 @@ def command_path(system: System, ctx: Context) -> list[Candidate]:
         out.append(Candidate(
             "gain", where, f"the gain of the signal path {where} is off",
             [FitParam(f"{name}.k", 0.05, 20.0, 1.0, limit=(1e-3, 1e3))], build_gain,
-            lambda v, n=name: {"factor": v[f"{n}.k"]}, (), units, adds=name))
+            lambda v, n=name: {"factor": v[f"{n}.k"]}, (), units, adds=name, neutral=1.0))
     return out
 
 
@@ -1273,7 +1276,7 @@ def sensor_offset(system: System, ctx: Context) -> list[Candidate]:
             [FitParam(f"{name}.k", -2 * mag, 2 * mag, 0.0, log=False,
                       limit=(-20 * mag, 20 * mag))], build,
             lambda v, ch=ch, n=f"{name}.k": {"offset": v[n], "channel": ch}, (),
-            (ctx.units.get(ch, ""),), adds=name))
+            (ctx.units.get(ch, ""),), adds=name, neutral=1.0))
     return out
 
 
@@ -1911,5 +1914,5 @@ def sensor_gain(system: System, ctx: Context) -> list[Candidate]:
             "sensor_gain", ch, f"the sensor of channel {ch} is miscalibrated (gain)",
             [FitParam(f"{name}.k", 0.2, 5.0, 1.0, limit=(1e-3, 1e3))], build,
             lambda v, ch=ch, n=f"{name}.k": {"factor": v[n], "channel": ch}, (),
-            (ctx.units.get(ch, ""),), adds=name))
+            (ctx.units.get(ch, ""),), adds=name, neutral=1.0))
     return out

@@ -877,16 +877,17 @@ def _to_fit(order, screened: dict, bar: float = 0.0) -> list:
 def _first_passing(queue, attempt):
     """(new model, Effect, [rejected Effects]) of the first (FitResult, Candidate) of
     ``queue`` that ``attempt`` accepts, or (None, None, rejected).  A fit rejected because it
-    worsens the whole record leaves the round to the next one (a runner-up within the
-    criterion's reach may be the effect the best one imitated on the judged blocks); one
-    that misses the gain bars ends it, since every later one gains less."""
+    worsens the whole record, or that the chaos cannot tell from no change, leaves the round
+    to the next one (a runner-up within the criterion's reach may be the effect the best one
+    imitated on the judged blocks); one that misses the gain bars ends it, since every later
+    one gains less."""
     lost = []
     for r, c in queue:
         new, effect, why = attempt(r, c)
         if new is not None:
             return new, effect, lost
         lost.append(effect)
-        if why != "whole record":
+        if why not in ("whole record", "no change"):
             break
     return None, None, lost
 
@@ -966,8 +967,31 @@ def _try(session, setup, model: _Model, choice: _Choice, r, c: Candidate, sse_cu
                          "although better on the judged blocks")
         log.append(f"  {c.key}: {effect.reason}")
         return None, effect, "whole record"
-    effect.consistent_range = _chaos_range(setup, new, c, r, log)
+    effect.consistent_range, (x_lo, x_hi) = _chaos_range(setup, new, c, r, log)
+    neutral = _neutral(c, model.system)
+    if neutral is not None and x_lo <= neutral <= x_hi:
+        effect.reason = (f"the recording fits as well without it: through the model's chaos "
+                         f"{c.params[0].name} from {x_lo:.4g} to {x_hi:.4g} fits, which holds "
+                         f"{neutral:.4g}, where the candidate changes nothing")
+        log.append(f"  {c.key}: {effect.reason}")
+        return None, effect, "no change"
     return new, effect, ""
+
+
+def _neutral(c: Candidate, system: System) -> float | None:
+    """The value of ``c``'s principal parameter at which it changes nothing in ``system``:
+    its declared ``neutral`` (an inserted gain's 1), else for a refit (no build) the
+    system's own value of that parameter; None for an effect that is not there at any value
+    of its range (a friction, a play, a delay)."""
+    if c.neutral is not None:
+        return c.neutral
+    if c.build is not None:
+        return None
+    comp, _, name = c.params[0].name.rpartition(".")
+    try:
+        return float(system[comp].params[name].value)
+    except (KeyError, AttributeError, ModelError):
+        return None
 
 
 #: factors of the principal parameter's fitted value the chaos range is scanned at: a
@@ -982,13 +1006,15 @@ def _chaos_range(setup: _Setup, new: _Model, c: Candidate, r: fitting.FitResult,
     realisation to the next by ``sse_jitter``.  The parameter is scanned over factors
     1/4 .. 4 of its value (within its physical limit), the others held; the values whose
     judged error lies within the acceptance bar (CHAOS_Z sqrt(2) sse_jitter) of the best one
-    fit as well.  {} on a model without chaos (there the uncertainty is the answer) or when
-    the fitted value is 0.  Reporting only: no decision reads it."""
+    fit as well.  Returns ({translated parameter: range}, (low, high) of the principal
+    parameter itself); ({}, (nan, nan)) on a model without chaos (there the uncertainty is
+    the answer) or when the fitted value is 0.  _try refuses an effect whose range holds
+    the value at which it changes nothing (_neutral)."""
     jitter = new.comp.sse_jitter
     p0 = c.params[0]
     x0 = r.values.get(p0.name)
     if not jitter > 0 or not x0:
-        return {}
+        return {}, (np.nan, np.nan)
     lim = p0.limit or (p0.lower, p0.upper)
     xs = [x0] + [x0 * f for f in RANGE_FACTORS if lim[0] <= x0 * f <= lim[1]]
     t0 = _time.perf_counter()
@@ -1060,7 +1086,7 @@ def _chaos_range(setup: _Setup, new: _Model, c: Candidate, r: fitting.FitResult,
                f"{x_lo:.4g} .. {x_hi:.4g}, best {grid[i]:.4g}, fit {x0:.4g}; "
                f"{_time.perf_counter() - t0:.0f} s; judged SSE "
                + ", ".join(f"{x:.3g}: {sses[x]:.4g}" for x in grid))
-    return ranges
+    return ranges, tuple(sorted((x_lo, x_hi)))
 
 
 # ---- the driver -------------------------------------------------------------------------------
