@@ -17,6 +17,17 @@ from .hydraulic import P_ATM
 from .translational import gap_force, stop_force
 
 
+def flank_contact(what: str):
+    """The contact declarations of a rotational gap (Backlash, GearWithBacklash): stiffness
+    c [N m/rad], damping d [N m s/rad] and the damping_pulls option, ``what`` naming the
+    flanks ('tooth', 'flank')."""
+    return (Param(1e5, "N m/rad", f"{what} contact stiffness", min=0.0, fit=(0.1, 10.0)),
+            Param(10.0, "N m s/rad", f"{what} contact damping", min=0.0, fit=(0.1, 10.0)),
+            Option(True, description=f"the contact damping may pull while the {what} faces "
+                   "separate (as translational.Play); False: a contact torque that never "
+                   "pulls (Modelica's ElastoGap / ElastoBacklash)"))
+
+
 class Inertia(Component):
     """Rigid body rotating about one axis.
 
@@ -132,11 +143,7 @@ class Backlash(TwoFlange):
     Ports: flange_a, flange_b
     """
     b = Param(1e-3, "rad", "total backlash (free travel)", min=0.0)
-    c = Param(1e5, "N m/rad", "flank contact stiffness", min=0.0, fit=(0.1, 10.0))
-    d = Param(10.0, "N m s/rad", "flank contact damping", min=0.0, fit=(0.1, 10.0))
-    damping_pulls = Option(True, description="the contact damping may pull while the flanks "
-                           "separate (as translational.Play); False: a contact torque that "
-                           "never pulls (Modelica's ElastoBacklash)")
+    c, d, damping_pulls = flank_contact("flank")
     positional_args = ("damping_pulls",)
 
     def setup(self):
@@ -383,11 +390,7 @@ class GearWithBacklash(Component):
     """
     ratio = Param(2.0, "", "transmission ratio phi_a / phi_b", min=0.0, min_inclusive=False)
     b = Param(1e-3, "rad", "total backlash at the output flange", min=0.0)
-    c = Param(1e5, "N m/rad", "tooth contact stiffness", min=0.0, fit=(0.1, 10.0))
-    d = Param(10.0, "N m s/rad", "tooth contact damping", min=0.0, fit=(0.1, 10.0))
-    damping_pulls = Option(True, description="the contact damping may pull while the teeth "
-                           "separate (as translational.Play); False: a contact torque that "
-                           "never pulls (Modelica's ElastoGap)")
+    c, d, damping_pulls = flank_contact("tooth")
     positional_args = ("damping_pulls",)
 
     def setup(self):
