@@ -619,7 +619,10 @@ def test_a_gearbox_and_a_torque_cell_get_backlash_candidates():
                 if isinstance(c, ro.Inertia) and c.name not in s.components]
     J_b = added.params["J"].value
     assert J_b == pytest.approx(cd.PLAY_SIDE_MASS * J_a, rel=1e-12)
-    J = J_a * J_b / (J_a + J_b)
+    # the contact rings at the Nyquist frequency on the real inertias it separates: the
+    # rotor (reflected) against the load, the nearest inertia beyond the massless shaft end
+    J_load = s["load"].params["J"].value
+    J = J_a * J_load / (J_a + J_load)
     w_n = math.pi / dt                       # the Nyquist frequency of the record [rad/s]
     assert g.params["c"].value == pytest.approx(J * w_n**2, rel=1e-12)
     assert g.params["d"].value == pytest.approx(2 * cd.CONTACT_ZETA * J * w_n, rel=1e-12)
@@ -630,6 +633,14 @@ def test_a_gearbox_and_a_torque_cell_get_backlash_candidates():
         sb = c.build(s)
         elem = sb[f"play_torque_cell_{side}"]
         assert isinstance(elem, ro.Backlash)
+        # both sides of the cut are massless: each gets 5 % of the nearer of the rotor
+        # (through the gear) and the load (through the shaft), and the contact is stiff on
+        # the real pair, the same as the gear's
+        added = [x for x in sb.components.values()
+                 if isinstance(x, ro.Inertia) and x.name not in s.components]
+        assert [a.params["J"].value for a in added] == pytest.approx(
+            [cd.PLAY_SIDE_MASS * min(J_a, J_load)] * 2, rel=1e-12)
+        assert elem.params["c"].value == pytest.approx(J * w_n**2, rel=1e-12)
         sb.compile()
 
 

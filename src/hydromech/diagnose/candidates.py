@@ -891,9 +891,9 @@ def play(system: System, ctx: Context) -> list[Candidate]:
                     s.connect(c, p.flange_a)
                     for other in partners:
                         s.connect(p.flange_b, other)
-                    _give_inertia(s, p, dom)
                     if dom.play is not tr.Play:     # Play keeps its own (the thesis') contact
-                        _set_contact(s, p, _reduced_inertia(s, p.flange_a, p.flange_b), ctx)
+                        _set_contact(s, p, _reduced_inertia(s, p), ctx)
+                    _give_inertia(s, p, dom)
                     _detach_bases(s)
                     return s
                 out.append(Candidate(
@@ -945,8 +945,8 @@ def _gear_backlash(system: System, ctx: Context) -> list[Candidate]:
             ratio = old.params["ratio"].value
             s.replace(n, ro.GearWithBacklash(n, ratio=ratio, b=x0))
             new = s[n]
+            _set_contact(s, new, _reduced_inertia(s, new, ratio), ctx)
             _give_inertia(s, new, DOMAINS["rotational"], ratio)
-            _set_contact(s, new, _reduced_inertia(s, new.flange_a, new.flange_b, ratio), ctx)
             return s
         out.append(Candidate(
             "play", n, f"backlash in the mesh of gear '{n}'",
@@ -955,21 +955,26 @@ def _gear_backlash(system: System, ctx: Context) -> list[Candidate]:
     return out
 
 
-def _reduced_inertia(s: System, flange_a, flange_b, ratio: float = 1.0) -> float:
-    """Inertia [kg m2 or kg] of the two rigid groups at ``flange_a`` and ``flange_b`` against
-    each other, seen at flange_b (flange_a's reflected by ratio^2): J_a J_b / (J_a + J_b); a
-    side whose motion is prescribed (fixed, a position source) or that has no inertia
-    leaves the other side's alone; 1 when neither side has any."""
+def _reduced_inertia(s: System, elem, ratio: float = 1.0) -> float:
+    """Inertia [kg m2 or kg] of the two sides of the gap element ``elem`` (a gear of
+    ``ratio`` = phi_a / phi_b) against each other, seen at flange_b: J_a J_b / (J_a + J_b),
+    each side's J its rigid group's inertia or, for a massless side (a cell, a gear's output
+    flange, a shaft's end), the nearest inertia through the drive train (_inertia_beyond),
+    flange_a's reflected by ratio^2.  The real inertias, not the light bodies _give_inertia
+    adds later: the contact is to be stiff on the scale of the chain's own dynamics.  A side
+    whose motion is prescribed (fixed, a position source), or that reaches no inertia,
+    leaves the other side's alone; 1 when neither has any."""
     g = _graph(s)
     sides = []
-    for port, r2 in ((flange_a, ratio**2), (flange_b, 1.0)):
+    for port, r2 in ((elem.flange_a, ratio**2), (elem.flange_b, 1.0)):
         group = _rigid_group(s, port, g) - {port}
-        prescribed = any(isinstance(c.owner, (tr.Fixed, ro.Fixed, tr.PositionSource))
-                         for c in group)
-        sides.append(INF if prescribed else r2 * sum(_inertia(c) for c in group))
+        if any(isinstance(c.owner, (tr.Fixed, ro.Fixed, tr.PositionSource)) for c in group):
+            sides.append(INF)
+            continue
+        J = sum(_inertia(c) for c in group) or _inertia_beyond(s, group, g, elem)
+        sides.append(r2 * J)
     J_a, J_b = sides
     if not (np.isfinite(J_a) and np.isfinite(J_b) and J_a > 0 and J_b > 0):
-        # one side prescribed or without inertia: the contact rings on the other side's
         finite = [J for J in sides if np.isfinite(J) and J > 0]
         return finite[0] if finite else 1.0
     return J_a * J_b / (J_a + J_b)
