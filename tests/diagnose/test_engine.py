@@ -189,11 +189,12 @@ def test_the_whole_record_gate_leaves_a_round_to_the_runners_up_in_criterion_ord
     new, effect, lost = engine._first_passing(
         choice.queue, gate({"a": "gain", "b": "", "d": ""}))
     assert (new, effect, lost, asked) == (None, None, ["effect a"], ["a"])
-    # a fit the chaos cannot tell from no change leaves the round to the runners-up too
+    # a best fit the chaos cannot tell from no change ends the round: the runners-up fit
+    # the judged blocks less well, so no better than the model as it is
     asked.clear()
     new, effect, lost = engine._first_passing(
         choice.queue, gate({"a": "no change", "b": "", "d": ""}))
-    assert (new, effect, lost, asked) == ("model+b", "effect b", ["effect a"], ["a", "b"])
+    assert (new, effect, lost, asked) == (None, None, ["effect a"], ["a"])
 
 
 def test_the_value_at_which_a_candidate_changes_nothing():

@@ -877,17 +877,20 @@ def _to_fit(order, screened: dict, bar: float = 0.0) -> list:
 def _first_passing(queue, attempt):
     """(new model, Effect, [rejected Effects]) of the first (FitResult, Candidate) of
     ``queue`` that ``attempt`` accepts, or (None, None, rejected).  A fit rejected because it
-    worsens the whole record, or that the chaos cannot tell from no change, leaves the round
-    to the next one (a runner-up within the criterion's reach may be the effect the best one
-    imitated on the judged blocks); one that misses the gain bars ends it, since every later
-    one gains less."""
+    worsens the whole record leaves the round to the next one (a runner-up within the
+    criterion's reach may be the effect the best one imitated on the judged blocks); one
+    that misses the gain bars ends it, since every later one gains less, and so does one
+    that the chaos cannot tell from no change: every later one fits the judged blocks less
+    well than that, so no better than the model as it is (measured on the friction-on
+    leakage case: after the valve gain and E refits, both no change through the chaos, the
+    round went on to accept a 1.6 Hz mode at the cylinder)."""
     lost = []
     for r, c in queue:
         new, effect, why = attempt(r, c)
         if new is not None:
             return new, effect, lost
         lost.append(effect)
-        if why not in ("whole record", "no change"):
+        if why != "whole record":
             break
     return None, None, lost
 
