@@ -221,6 +221,8 @@ def test_the_value_at_which_a_candidate_changes_nothing():
     cands = {c.key: c for c in candidates_for(s, ctx)}
     gains = [c for c in cands.values() if c.effect in ("gain", "sensor_gain")]
     assert len(gains) == 2 and all(engine._neutral(c, s) == 1.0 for c in gains)
+    offsets = [c for c in cands.values() if c.effect == "sensor_offset"]
+    assert len(offsets) == 1 and engine._neutral(offsets[0], s) == 0.0
     delays = [c for c in cands.values() if c.effect == "dead_time"]
     assert delays and all(engine._neutral(c, s) is None for c in delays)
 

@@ -1281,7 +1281,7 @@ def sensor_offset(system: System, ctx: Context) -> list[Candidate]:
             [FitParam(f"{name}.k", -2 * mag, 2 * mag, 0.0, log=False,
                       limit=(-20 * mag, 20 * mag))], build,
             lambda v, ch=ch, n=f"{name}.k": {"offset": v[n], "channel": ch}, (),
-            (ctx.units.get(ch, ""),), adds=name, neutral=1.0))
+            (ctx.units.get(ch, ""),), adds=name, neutral=0.0))
     return out
 
 
