@@ -549,6 +549,8 @@ class Domain:
     gap: str                    # its gap parameter
     motion: str                 # the unit of its motion (the gap's)
     sensor_word: str            # how a report names its force sensors
+    effort: str                 # the unit of its force (a gap's contact force or torque)
+    motion_scale: Callable      # (system, ctx) -> typical motion [motion]
 
 
 #: the mechanical domains by connector domain name
@@ -559,12 +561,14 @@ DOMAINS = {
                             (tr.ForceSensor, tr.Lever),
                             (tr.StribeckFriction, tr.AsymmetricStribeckFriction,
                              tr.CoulombFriction), ("m", "N", "Pa"), "m", "kg",
-                            tr.Mass, tr.Play, "g", "m", "force sensor"),
+                            tr.Mass, tr.Play, "g", "m", "force sensor", "N",
+                            displacement_scale),
     "rotational": Domain(ro.Fixed, ro.CoulombFriction, ro.Resonator, (ro.Torque,),
                          (ro.TorqueSensor,), (ro.AngleSensor, ro.SpeedSensor),
                          (ro.TorqueSensor,), (ro.CoulombFriction,),
                          ("rad", "rad/s", "rad/s2", "N m"), "J", "kg m2",
-                         ro.Inertia, ro.Backlash, "b", "rad", "torque sensor"),
+                         ro.Inertia, ro.Backlash, "b", "rad", "torque sensor", "N m",
+                         angle_scale),
 }
 
 
@@ -861,9 +865,9 @@ def play(system: System, ctx: Context) -> list[Candidate]:
     g = _graph(system)
     out, refitted = [], set()
     for dom in (DOMAINS["translational"], DOMAINS["rotational"]):
-        x = (displacement_scale if dom.motion == "m" else angle_scale)(system, ctx)
+        x = dom.motion_scale(system, ctx)
         lo, hi, x0 = 1e-4 * x, 0.5 * x, 0.02 * x
-        units = (dom.units[-1] if dom.motion == "rad" else "N", dom.motion)
+        units = (dom.effort, dom.motion)
         for lc in _of_type(system, dom.force_sensors):
             for side in ("flange_a", "flange_b"):
                 own = lc.ports[side]
@@ -968,7 +972,7 @@ def _reduced_inertia(s: System, elem, ratio: float = 1.0) -> float:
     sides = []
     for port, r2 in ((elem.flange_a, ratio**2), (elem.flange_b, 1.0)):
         group = _rigid_group(s, port, g) - {port}
-        if any(isinstance(c.owner, (tr.Fixed, ro.Fixed, tr.PositionSource)) for c in group):
+        if _prescribed(group):
             sides.append(INF)
             continue
         J = sum(_inertia(c) for c in group) or _inertia_beyond(s, group, g, elem)
@@ -1034,6 +1038,11 @@ def _give_inertia(s: System, play_elem, dom: Domain, ratio: float = 1.0) -> None
         s.connect(port, m.flange)
 
 
+def _prescribed(group: set) -> bool:
+    """Whether a rigid group's motion is prescribed (held by a Fixed or a PositionSource)."""
+    return any(isinstance(c.owner, (tr.Fixed, ro.Fixed, tr.PositionSource)) for c in group)
+
+
 def _inertia_beyond(s: System, group: set, g, exclude) -> float:
     """Inertia [kg or kg m2] of the nearest rigid groups that hold some, reached from the
     rigid ``group`` through two-flange elements (springs, dampers, gaps, gears; not
@@ -1054,8 +1063,7 @@ def _inertia_beyond(s: System, group: set, g, exclude) -> float:
                 # an inertia at flange_b seen at flange_a is J / r^2, the other way J r^2
                 refl = scale / r**2 if far is o.ports["flange_b"] else scale * r**2
                 beyond = _rigid_group(s, far, g) - {far}
-                if any(isinstance(m.owner, (tr.Fixed, ro.Fixed, tr.PositionSource))
-                       for m in beyond):
+                if _prescribed(beyond):
                     continue
                 J = sum(_inertia(m) for m in beyond)
                 if J > 0:
